@@ -1,0 +1,149 @@
+"""MAVLink connection strings as MAVSDK writes them, opened as pymavlink connections.
+
+Accepted forms (MAVSDK's, plus its legacy ``udp://`` and ``tcp://``):
+
+- ``udpin://HOST:PORT``   listen on a UDP port (``udpin://:14540`` means 0.0.0.0)
+- ``udpout://HOST:PORT``  send to a UDP port (the remote answers whoever talks to it)
+- ``tcpin://HOST:PORT``   accept one TCP client
+- ``tcpout://HOST:PORT``  connect to a TCP server
+- ``serial:///dev/ttyACM0:921600`` a serial device with its baud rate (57600 if omitted)
+
+Every malformed or unreachable endpoint raises one `SwerveError` line naming the URL.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import socket
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+from bridge.errors import SwerveError
+
+Scheme = Literal["udpin", "udpout", "tcpin", "tcpout", "serial"]
+
+_ALIASES: dict[str, Scheme] = {
+    "udpin": "udpin",
+    "udp": "udpin",
+    "udpout": "udpout",
+    "tcpin": "tcpin",
+    "tcpout": "tcpout",
+    "tcp": "tcpout",
+    "serial": "serial",
+}
+DEFAULT_BAUD = 57600
+# A GCS-like identity, as MAVSDK uses when it is a ground station.
+GCS_SYSTEM_ID = 245
+GCS_COMPONENT_ID = 190
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """A parsed connection string: `host`/`port` for sockets, `host` = device for serial."""
+
+    url: str
+    scheme: Scheme
+    host: str
+    port: int
+
+    @property
+    def pymavlink_device(self) -> str:
+        """The same endpoint in pymavlink's ``mavlink_connection`` syntax."""
+        if self.scheme == "serial":
+            return self.host
+        prefix = {"udpin": "udpin", "udpout": "udpout", "tcpin": "tcpin", "tcpout": "tcp"}
+        return f"{prefix[self.scheme]}:{self.host}:{self.port}"
+
+
+def parse_connection(url: str) -> Endpoint:
+    """Parse a MAVSDK-style connection string, or raise a one-line `SwerveError`."""
+    if "://" not in url:
+        raise SwerveError(
+            f"--connect: expected SCHEME://HOST:PORT (udpin, udpout, tcpin, tcpout, serial), "
+            f"got {url!r}"
+        )
+    raw_scheme, rest = url.split("://", 1)
+    scheme = _ALIASES.get(raw_scheme.lower())
+    if scheme is None:
+        raise SwerveError(f"--connect: unknown scheme {raw_scheme!r}, got {url!r}")
+    if scheme == "serial":
+        device, _, baud = rest.rpartition(":") if ":" in rest else (rest, "", "")
+        if not device.startswith("/") and not device.upper().startswith("COM"):
+            raise SwerveError(f"--connect: serial device must be a path, got {url!r}")
+        return Endpoint(url, scheme, device, _port(baud, url) if baud else DEFAULT_BAUD)
+    host, sep, port = rest.rpartition(":")
+    if not sep:
+        raise SwerveError(f"--connect: missing :PORT, got {url!r}")
+    host = host or "0.0.0.0"
+    number = _port(port, url)
+    if not 0 < number < 65536:
+        raise SwerveError(f"--connect: port out of range, got {url!r}")
+    return Endpoint(url, scheme, host, number)
+
+
+def _port(text: str, url: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise SwerveError(f"--connect: port/baud must be an integer, got {url!r}") from None
+
+
+def open_connection(
+    url: str | Endpoint,
+    source_system: int = GCS_SYSTEM_ID,
+    source_component: int = GCS_COMPONENT_ID,
+):
+    """Open a pymavlink connection (MAVLink 2) for `url`; one-line errors when it cannot."""
+    endpoint = url if isinstance(url, Endpoint) else parse_connection(url)
+    os.environ.setdefault("MAVLINK20", "1")
+    from pymavlink import mavutil
+
+    if endpoint.scheme == "udpin":
+        _probe_udp_bind(endpoint)
+    if endpoint.scheme == "serial" and not os.path.exists(endpoint.host):
+        raise SwerveError(f"--connect: {endpoint.url}: no such serial device")
+    kwargs: dict = {"source_system": source_system, "source_component": source_component}
+    if endpoint.scheme == "serial":
+        kwargs["baud"] = endpoint.port
+    if endpoint.scheme == "tcpout":
+        kwargs.update(retries=0, reconnect_delay=0)
+    try:
+        conn = mavutil.mavlink_connection(endpoint.pymavlink_device, **kwargs)
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+        raise SwerveError(f"--connect: {endpoint.url}: cannot open: {reason}") from None
+    except Exception as exc:  # pyserial's SerialException is not an OSError
+        raise SwerveError(f"--connect: {endpoint.url}: cannot open: {exc}") from None
+    return conn
+
+
+def _probe_udp_bind(endpoint: Endpoint) -> None:
+    """Fail early when the port is taken: pymavlink binds with SO_REUSEADDR, which would let
+    two processes share one port and both confuse the autopilot (see PX4-ON-THE-WIRE)."""
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        probe.bind((endpoint.host, endpoint.port))
+    except OSError as exc:
+        reason = "address already in use" if exc.errno == errno.EADDRINUSE else exc.strerror
+        raise SwerveError(f"--connect: {endpoint.url}: cannot listen: {reason}") from None
+    finally:
+        probe.close()
+
+
+def wait_heartbeat(conn, url: str, timeout: float, autopilot_only: bool = True):
+    """Wait for an autopilot HEARTBEAT (compid 1, not a GCS); one-line error on timeout."""
+    from pymavlink.dialects.v20 import common as mav
+
+    deadline = time.monotonic() + timeout
+    while (left := deadline - time.monotonic()) > 0:
+        msg = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=min(left, 0.2))
+        if msg is None:
+            continue
+        if autopilot_only and (
+            msg.get_srcComponent() != 1 or msg.type == mav.MAV_TYPE_GCS or msg.autopilot == 8
+        ):
+            continue
+        return msg
+    raise SwerveError(f"--connect: {url}: no autopilot heartbeat within {timeout:g} s")
