@@ -1,0 +1,121 @@
+"""A planar ray-cast range sensor with a limited field of view, centred on the vehicle yaw.
+
+Each ray returns the range to the nearest obstacle disc, static block or wall within `range`.
+Detections are the obstacles that the rays actually see (first hit along at least one ray),
+as position and radius with optional Gaussian noise, and no identity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bridge.schemas.perception import Detection, Detections, Scan
+from sitl.scenario import SensorConfig
+from sitl.world import World
+
+KIND_NONE, KIND_STATIC, KIND_DYNAMIC = 0, 1, 2
+
+
+class RaySensor:
+    def __init__(self, config: SensorConfig) -> None:
+        self.config = config
+        self._offsets = ray_offsets(config.fov_deg, config.rays)
+        self.last_kinds = np.zeros(config.rays, dtype=np.int8)
+        self.last_owner = np.full(config.rays, -1)
+
+    def scan(
+        self, world: World, xy: tuple[float, float], yaw: float, stamp: float | None = None
+    ) -> Scan:
+        angles = yaw + self._offsets
+        angles = np.arctan2(np.sin(angles), np.cos(angles))
+        ranges, kinds, owner = cast_rays(
+            world, np.asarray(xy, dtype=np.float64), angles, self.config.range
+        )
+        self.last_kinds, self.last_owner = kinds, owner
+        return Scan(
+            stamp=world.time if stamp is None else stamp,
+            origin=(float(xy[0]), float(xy[1])),
+            angles=angles,
+            ranges=ranges,
+            hits=kinds != KIND_NONE,
+            max_range=self.config.range,
+        )
+
+    def detect(self, world: World, rng: np.random.Generator | None = None) -> Detections:
+        """Obstacles seen by the last scan, unlabeled; noisy positions if `noise > 0`."""
+        seen = np.unique(self.last_owner[self.last_kinds == KIND_DYNAMIC])
+        state = world.obstacles
+        positions = state.positions[seen]
+        if self.config.noise > 0.0:
+            rng = rng if rng is not None else np.random.default_rng(0)
+            positions = positions + rng.normal(0.0, self.config.noise, size=positions.shape)
+        items = tuple(
+            Detection((float(p[0]), float(p[1])), float(r))
+            for p, r in zip(positions, state.radii[seen], strict=True)
+        )
+        return Detections(stamp=world.time, items=items)
+
+
+def ray_offsets(fov_deg: float, rays: int) -> np.ndarray:
+    """Ray directions relative to the yaw: spread over the FOV, or all around for 360."""
+    fov = np.deg2rad(fov_deg)
+    if fov_deg >= 360.0:
+        return -np.pi + 2.0 * np.pi * np.arange(rays) / rays
+    if rays == 1:
+        return np.zeros(1)
+    return np.linspace(-fov / 2.0, fov / 2.0, rays)
+
+
+def cast_rays(
+    world: World, origin: np.ndarray, angles: np.ndarray, max_range: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ranges (R,), hit kinds (R,) and the index of the obstacle hit (R,; -1 if none)."""
+    d = np.column_stack((np.cos(angles), np.sin(angles)))
+    n_rays = len(angles)
+    ranges = np.full(n_rays, max_range)
+    kinds = np.zeros(n_rays, dtype=np.int8)
+    owner = np.full(n_rays, -1)
+
+    t_static = _static_ranges(world, origin, d)
+    closer = t_static < ranges
+    ranges = np.where(closer, t_static, ranges)
+    kinds[closer] = KIND_STATIC
+
+    state = world.obstacles
+    if len(state):
+        rel = state.positions - origin  # (N, 2)
+        b = d @ rel.T  # (R, N): projection of each centre on each ray
+        c = np.einsum("ij,ij->i", rel, rel) - state.radii**2  # (N,)
+        disc = b * b - c
+        with np.errstate(invalid="ignore"):
+            t = np.where(c < 0.0, 0.0, b - np.sqrt(disc))
+        t = np.where((disc >= 0.0) & ((b >= 0.0) | (c < 0.0)), t, np.inf)
+        nearest = np.argmin(t, axis=1)
+        t_dyn = t[np.arange(n_rays), nearest]
+        closer = t_dyn < ranges
+        ranges = np.where(closer, t_dyn, ranges)
+        kinds[closer] = KIND_DYNAMIC
+        owner[closer] = nearest[closer]
+    return ranges, kinds, owner
+
+
+def _static_ranges(world: World, origin: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Distance along each ray to the first wall or static block (inf if none)."""
+    static = world.static
+    t = np.full(len(d), np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / d
+        if static.walls:
+            size = np.asarray(static.size)
+            # Leaving the box [0, size]: the exit distance along each axis, the smaller wins.
+            exit_t = np.where(d > 0, (size - origin) * inv, np.where(d < 0, -origin * inv, np.inf))
+            t = np.minimum(t, np.maximum(exit_t.min(axis=1), 0.0))
+        if len(static.rects):
+            lo = (static.rects[None, :, :2] - origin) * inv[:, None, :]  # (R, M, 2)
+            hi = (static.rects[None, :, 2:] - origin) * inv[:, None, :]
+            t_near = np.nanmax(np.minimum(lo, hi), axis=2)
+            t_far = np.nanmin(np.maximum(lo, hi), axis=2)
+            hit = (t_far >= np.maximum(t_near, 0.0)) & (t_far >= 0.0)
+            t_rect = np.where(hit, np.maximum(t_near, 0.0), np.inf).min(axis=1)
+            t = np.minimum(t, t_rect)
+    return t
