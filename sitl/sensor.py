@@ -82,10 +82,14 @@ def cast_rays(
     kinds[closer] = KIND_STATIC
 
     state = world.obstacles
-    if len(state):
-        rel = state.positions - origin  # (N, 2)
-        b = d @ rel.T  # (R, N): projection of each centre on each ray
-        c = np.einsum("ij,ij->i", rel, rel) - state.radii**2  # (N,)
+    rel = state.positions - origin  # (N, 2)
+    dist2 = np.einsum("ij,ij->i", rel, rel)
+    # Only discs that reach into the sensor range can be hit.
+    near = np.flatnonzero(dist2 < (max_range + state.radii) ** 2)
+    if len(near):
+        rel = rel[near]
+        b = d @ rel.T  # (R, n): projection of each centre on each ray
+        c = dist2[near] - state.radii[near] ** 2  # (n,)
         disc = b * b - c
         with np.errstate(invalid="ignore"):
             t = np.where(c < 0.0, 0.0, b - np.sqrt(disc))
@@ -95,7 +99,7 @@ def cast_rays(
         closer = t_dyn < ranges
         ranges = np.where(closer, t_dyn, ranges)
         kinds[closer] = KIND_DYNAMIC
-        owner[closer] = nearest[closer]
+        owner[closer] = near[nearest[closer]]
     return ranges, kinds, owner
 
 

@@ -18,8 +18,10 @@ class ObstacleState:
 
     def __post_init__(self) -> None:
         for name in ("positions", "velocities", "radii"):
-            array = np.array(getattr(self, name), dtype=np.float64)
-            array.setflags(write=False)
+            array = np.asarray(getattr(self, name), dtype=np.float64)
+            if array.flags.writeable:
+                array = array.copy() if array.base is not None else array
+                array.setflags(write=False)
             object.__setattr__(self, name, array)
         n = len(self.radii)
         if self.positions.shape != (n, 2) or self.velocities.shape != (n, 2):

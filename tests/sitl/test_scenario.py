@@ -1,0 +1,123 @@
+"""Scenario YAML: round trips, defaults, and one-line errors that name file, key and value."""
+
+from __future__ import annotations
+
+import pytest
+import yaml
+
+from bridge.config import ConfigError
+from sitl.scenario import (
+    apply_overrides,
+    default_scenario,
+    dump_scenario,
+    load_scenario,
+    parse_scenario,
+    scenario_to_dict,
+)
+
+DESIGN_EXAMPLE = """
+name: crossing
+seed: 7
+map: {size: [50.0, 50.0], resolution: 1.0, walls: true, static: []}
+obstacles:
+  motion: constant_velocity
+  items:
+    - {position: [20.0, 25.0], velocity: [-2.0, 0.0], radius: 1.0}
+  random:
+    {count: 20, radius: 1.0, radius_jitter: 0.2, speed: 4.0, heading: spread, clearance: 8.0}
+vehicle: {start: [4.0, 4.0], goal: [46.0, 46.0], radius: 1.0, max_speed: 4.0,
+          max_accel: 4.0, max_yaw_rate: 1.4, altitude: 3.0}
+sensor: {fov_deg: 90.0, range: 8.0, rays: 50, noise: 0.0}
+autonomy: {planner: local_primitives, gaze: lookahead}
+run: {timeout: 80.0, goal_tolerance: 1.0, dt: 0.1}
+"""
+
+
+def test_design_example_loads(tmp_path):
+    path = tmp_path / "crossing.yaml"
+    path.write_text(DESIGN_EXAMPLE)
+    s = load_scenario(path)
+    assert s.name == "crossing" and s.seed == 7
+    assert s.obstacles.items[0].velocity == (-2.0, 0.0)
+    assert s.obstacles.random.count == 20
+    assert s.vehicle.goal == (46.0, 46.0)
+    assert s.autonomy.planner == "local_primitives"
+
+
+def test_round_trip_through_yaml():
+    s = default_scenario()
+    assert parse_scenario(yaml.safe_load(dump_scenario(s))) == s
+    assert parse_scenario(scenario_to_dict(s)) == s
+
+
+def test_default_is_moderate_dataset1_map():
+    random = default_scenario().obstacles.random
+    assert (random.count, random.radius, random.speed) == (20, 1.0, 4.0)
+
+
+def test_overrides_set_dotted_keys_without_touching_the_input():
+    base = {"obstacles": {"random": {"count": 10}}}
+    out = apply_overrides(base, {"obstacles.random.count": 30, "vehicle.max_speed": 6.0})
+    assert base["obstacles"]["random"]["count"] == 10
+    s = parse_scenario(out)
+    assert s.obstacles.random.count == 30 and s.vehicle.max_speed == 6.0
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        (
+            {"obstacles": {"random": {"count": "ten"}}},
+            "crossing.yaml: obstacles.random.count: expected an integer >= 0, got 'ten'",
+        ),
+        (
+            {"obstacles": {"random": {"count": -1}}},
+            "crossing.yaml: obstacles.random.count: expected an integer >= 0, got -1",
+        ),
+        ({"map": {"sise": [1, 2]}}, "crossing.yaml: map.sise: unknown key"),
+        ({"colour": "red"}, "crossing.yaml: colour: unknown key"),
+        (
+            {"vehicle": {"start": [1.0]}},
+            "crossing.yaml: vehicle.start: expected a list of 2 numbers, got [1.0]",
+        ),
+        (
+            {"obstacles": {"motion": "brownian"}},
+            "crossing.yaml: obstacles.motion: expected one of constant_velocity, rvo, got "
+            "'brownian'",
+        ),
+        (
+            {"autonomy": {"planner": "rrt"}},
+            "crossing.yaml: autonomy.planner: expected one of global_primitives",
+        ),
+        ({"map": {"walls": "yes"}}, "crossing.yaml: map.walls: expected true or false, got 'yes'"),
+        ({"sensor": {"range": 0}}, "crossing.yaml: sensor.range: expected a number > 0, got 0"),
+        ({"sensor": {"fov_deg": 400.0}}, "crossing.yaml: sensor: sensor.fov_deg must be at most"),
+        ({"run": {"dt": float("nan")}}, "crossing.yaml: run.dt: expected a number > 0, got nan"),
+        ({"name": ""}, "crossing.yaml: name: expected a non-empty string, got ''"),
+        (
+            {"map": {"static": [{"min": [3, 3], "max": [1, 1]}]}},
+            "crossing.yaml: map.static[0]: static block min",
+        ),
+        (
+            {"obstacles": {"items": [{"velocity": [1, 0]}]}},
+            "crossing.yaml: obstacles.items[0].position: required key is missing",
+        ),
+        ({"vehicle": {"start": [70.0, 3.0]}}, "crossing.yaml: vehicle.start [70.0, 3.0] lies"),
+        ([1, 2], "crossing.yaml: top level: expected a mapping, got [1, 2]"),
+    ],
+)
+def test_every_error_is_one_line_naming_file_key_and_value(data, message):
+    with pytest.raises(ConfigError) as info:
+        parse_scenario(data, "crossing.yaml")
+    text = str(info.value)
+    assert text.startswith(message)
+    assert "\n" not in text
+
+
+def test_unreadable_and_malformed_files(tmp_path):
+    with pytest.raises(ConfigError, match=r"missing\.yaml: cannot read scenario file"):
+        load_scenario(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("map: {size: [50, 50]\nvehicle: [")
+    with pytest.raises(ConfigError, match=r"bad\.yaml: not valid YAML at line \d+"):
+        load_scenario(bad)

@@ -1,0 +1,90 @@
+"""Ray sensor: ranges against analytic geometry, occlusion, and detections without ids."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sitl.scenario import parse_scenario
+from sitl.sensor import KIND_DYNAMIC, KIND_STATIC, RaySensor, ray_offsets
+from sitl.world import World
+
+
+def world(items=(), static=(), walls=True, size=(50.0, 50.0)):
+    return World(
+        parse_scenario(
+            {
+                "map": {"size": list(size), "walls": walls, "static": list(static)},
+                "obstacles": {"items": list(items)},
+            }
+        )
+    )
+
+
+def test_ray_offsets_cover_the_field_of_view():
+    o = ray_offsets(90.0, 50)
+    assert o[0] == pytest.approx(-np.pi / 4) and o[-1] == pytest.approx(np.pi / 4)
+    full = ray_offsets(360.0, 36)
+    assert len(np.unique(np.round(np.mod(full, 2 * np.pi), 9))) == 36
+
+
+def test_range_to_a_disc_matches_geometry():
+    w = world(items=[{"position": [20.0, 10.0], "radius": 1.5}])
+    sensor = RaySensor(
+        parse_scenario({"sensor": {"rays": 3, "fov_deg": 10.0, "range": 30.0}}).sensor
+    )
+    scan = sensor.scan(w, (10.0, 10.0), 0.0)
+    assert scan.ranges[1] == pytest.approx(10.0 - 1.5)
+    a = np.deg2rad(5.0)
+    # The off-axis ray: solve |o + t d - c| = r for the nearest t.
+    b = 10.0 * np.cos(a)
+    expected = b - np.sqrt(b * b - (100.0 - 1.5**2))
+    assert scan.ranges[2] == pytest.approx(expected)
+    assert sensor.last_kinds[1] == KIND_DYNAMIC
+
+
+def test_range_to_walls_and_blocks():
+    w = world(static=[{"min": [10.0, 0.0], "max": [12.0, 50.0]}])
+    sensor = RaySensor(parse_scenario({"sensor": {"rays": 1, "range": 50.0}}).sensor)
+    assert sensor.scan(w, (5.0, 20.0), 0.0).ranges[0] == pytest.approx(5.0)
+    assert sensor.last_kinds[0] == KIND_STATIC
+    assert sensor.scan(w, (5.0, 20.0), np.pi).ranges[0] == pytest.approx(5.0)  # the wall x=0
+    assert sensor.scan(w, (5.0, 20.0), np.pi / 4).ranges[0] == pytest.approx(5.0 * np.sqrt(2))
+    open_map = world(walls=False)
+    scan = sensor.scan(open_map, (5.0, 20.0), np.pi)
+    assert scan.ranges[0] == 50.0 and not scan.hits[0]
+
+
+def test_out_of_range_and_occluded_obstacles_are_not_detected():
+    w = world(
+        items=[
+            {"position": [15.0, 10.0], "radius": 1.0},  # seen
+            {"position": [20.0, 10.0], "radius": 0.5},  # hidden behind the first
+            {"position": [10.0, 30.0], "radius": 1.0},  # out of range
+        ]
+    )
+    sensor = RaySensor(parse_scenario({"sensor": {"rays": 21, "fov_deg": 30.0}}).sensor)
+    scan = sensor.scan(w, (10.0, 10.0), 0.0)
+    dets = sensor.detect(w)
+    assert [d.position for d in dets.items] == [(15.0, 10.0)]
+    assert scan.hits.sum() >= 1
+    assert not hasattr(dets.items[0], "id")
+
+
+def test_detection_noise_is_seeded():
+    w = world(items=[{"position": [15.0, 10.0], "radius": 1.0}])
+    sensor = RaySensor(parse_scenario({"sensor": {"noise": 0.2}}).sensor)
+    sensor.scan(w, (10.0, 10.0), 0.0)
+    a = sensor.detect(w, np.random.default_rng(1)).items[0].position
+    b = sensor.detect(w, np.random.default_rng(1)).items[0].position
+    assert a == b and a != (15.0, 10.0)
+    assert np.hypot(a[0] - 15.0, a[1] - 10.0) < 1.5
+
+
+def test_scan_endpoints_lie_on_the_hit_surfaces():
+    w = world(items=[{"position": [25.0, 25.0], "radius": 2.0}])
+    sensor = RaySensor(parse_scenario({"sensor": {"fov_deg": 360.0, "rays": 72}}).sensor)
+    scan = sensor.scan(w, (25.0, 30.0), 0.0)
+    ends = scan.endpoints()[sensor.last_kinds == KIND_DYNAMIC]
+    assert len(ends) > 0
+    assert np.allclose(np.linalg.norm(ends - [25.0, 25.0], axis=1), 2.0)
