@@ -20,6 +20,7 @@ _COMMAND_MODULES = (
     "autonomy.cli",
     "bridge.cli",
     "scenarios.batch_cli",
+    "scenarios.metrics_cli",
     "scenarios.analyze_cli",
 )
 
