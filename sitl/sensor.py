@@ -7,6 +7,8 @@ as position and radius with optional Gaussian noise, and no identity.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from bridge.schemas.perception import Detection, Detections, Scan
@@ -20,16 +22,21 @@ class RaySensor:
     def __init__(self, config: SensorConfig) -> None:
         self.config = config
         self._offsets = ray_offsets(config.fov_deg, config.rays)
+        self._cos, self._sin = np.cos(self._offsets), np.sin(self._offsets)
         self.last_kinds = np.zeros(config.rays, dtype=np.int8)
         self.last_owner = np.full(config.rays, -1)
 
     def scan(
         self, world: World, xy: tuple[float, float], yaw: float, stamp: float | None = None
     ) -> Scan:
+        yaw = math.atan2(math.sin(yaw), math.cos(yaw))
         angles = yaw + self._offsets
-        angles = np.arctan2(np.sin(angles), np.cos(angles))
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        directions = np.column_stack(
+            (cy * self._cos - sy * self._sin, sy * self._cos + cy * self._sin)
+        )
         ranges, kinds, owner = cast_rays(
-            world, np.asarray(xy, dtype=np.float64), angles, self.config.range
+            world, np.asarray(xy, dtype=np.float64), directions, self.config.range
         )
         self.last_kinds, self.last_owner = kinds, owner
         return Scan(
@@ -43,7 +50,9 @@ class RaySensor:
 
     def detect(self, world: World, rng: np.random.Generator | None = None) -> Detections:
         """Obstacles seen by the last scan, unlabeled; noisy positions if `noise > 0`."""
-        seen = np.unique(self.last_owner[self.last_kinds == KIND_DYNAMIC])
+        seen = np.array(
+            sorted(set(self.last_owner[self.last_kinds == KIND_DYNAMIC].tolist())), dtype=int
+        )
         state = world.obstacles
         positions = state.positions[seen]
         if self.config.noise > 0.0:
@@ -67,19 +76,13 @@ def ray_offsets(fov_deg: float, rays: int) -> np.ndarray:
 
 
 def cast_rays(
-    world: World, origin: np.ndarray, angles: np.ndarray, max_range: float
+    world: World, origin: np.ndarray, d: np.ndarray, max_range: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Ranges (R,), hit kinds (R,) and the index of the obstacle hit (R,; -1 if none)."""
-    d = np.column_stack((np.cos(angles), np.sin(angles)))
-    n_rays = len(angles)
-    ranges = np.full(n_rays, max_range)
-    kinds = np.zeros(n_rays, dtype=np.int8)
+    """Ranges, hit kinds and the index of the obstacle hit (-1 if none) for unit rays d (R, 2)."""
+    n_rays = len(d)
+    ranges = np.minimum(_static_ranges(world, origin, d), max_range)
+    kinds = np.where(ranges < max_range, KIND_STATIC, KIND_NONE).astype(np.int8)
     owner = np.full(n_rays, -1)
-
-    t_static = _static_ranges(world, origin, d)
-    closer = t_static < ranges
-    ranges = np.where(closer, t_static, ranges)
-    kinds[closer] = KIND_STATIC
 
     state = world.obstacles
     rel = state.positions - origin  # (N, 2)
@@ -89,11 +92,10 @@ def cast_rays(
     if len(near):
         rel = rel[near]
         b = d @ rel.T  # (R, n): projection of each centre on each ray
-        c = dist2[near] - state.radii[near] ** 2  # (n,)
+        c = dist2[near] - state.radii[near] ** 2  # (n,): < 0 when the origin is inside
         disc = b * b - c
-        with np.errstate(invalid="ignore"):
-            t = np.where(c < 0.0, 0.0, b - np.sqrt(disc))
-        t = np.where((disc >= 0.0) & ((b >= 0.0) | (c < 0.0)), t, np.inf)
+        t = np.where(c < 0.0, 0.0, b - np.sqrt(np.maximum(disc, 0.0)))
+        t[(disc < 0.0) | ((b < 0.0) & (c >= 0.0))] = np.inf
         nearest = np.argmin(t, axis=1)
         t_dyn = t[np.arange(n_rays), nearest]
         closer = t_dyn < ranges
@@ -107,19 +109,20 @@ def _static_ranges(world: World, origin: np.ndarray, d: np.ndarray) -> np.ndarra
     """Distance along each ray to the first wall or static block (inf if none)."""
     static = world.static
     t = np.full(len(d), np.inf)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / d
-        if static.walls:
-            size = np.asarray(static.size)
-            # Leaving the box [0, size]: the exit distance along each axis, the smaller wins.
-            exit_t = np.where(d > 0, (size - origin) * inv, np.where(d < 0, -origin * inv, np.inf))
-            t = np.minimum(t, np.maximum(exit_t.min(axis=1), 0.0))
-        if len(static.rects):
+    if static.walls:
+        # Distance to the wall each ray heads for, per axis; the nearer axis wins.
+        gap = np.where(d > 0.0, np.asarray(static.size) - origin, origin)
+        along = np.abs(d)
+        exit_t = np.divide(gap, along, out=np.full_like(gap, np.inf), where=along > 0.0)
+        t = np.maximum(exit_t.min(axis=1), 0.0)
+    if len(static.rects):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / d
             lo = (static.rects[None, :, :2] - origin) * inv[:, None, :]  # (R, M, 2)
             hi = (static.rects[None, :, 2:] - origin) * inv[:, None, :]
             t_near = np.nanmax(np.minimum(lo, hi), axis=2)
             t_far = np.nanmin(np.maximum(lo, hi), axis=2)
-            hit = (t_far >= np.maximum(t_near, 0.0)) & (t_far >= 0.0)
-            t_rect = np.where(hit, np.maximum(t_near, 0.0), np.inf).min(axis=1)
-            t = np.minimum(t, t_rect)
+        hit = (t_far >= np.maximum(t_near, 0.0)) & (t_far >= 0.0)
+        t_rect = np.where(hit, np.maximum(t_near, 0.0), np.inf).min(axis=1)
+        t = np.minimum(t, t_rect)
     return t

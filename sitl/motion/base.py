@@ -61,8 +61,6 @@ def reflect(
     low, high = border_contacts(positions, radii, size)
     positions = np.where(low, 2.0 * r - positions, positions)
     positions = np.where(high, 2.0 * (limits - r) - positions, positions)
-    # A disc wider than the map cannot move freely: pin it to the middle.
-    positions = np.clip(positions, np.minimum(r, limits / 2), np.maximum(limits - r, limits / 2))
     # Flip only where the disc moves outward, so a disc already heading back keeps going.
     return positions, bounce(velocities, low, high)
 
