@@ -1,0 +1,277 @@
+"""Zenoh sessions and typed publishers/subscribers for the `swerve/<vehicle>/...` keys.
+
+The embedded default needs no infrastructure: peer mode on loopback, explicit listen/connect
+endpoints, no multicast scouting, no router. One process per vehicle (the SITL, or the bridge
+on a real vehicle) listens on the vehicle's well-known endpoint; the others connect to it and
+listen on an ephemeral loopback port, and gossip over that first link meshes them, so every
+pair talks directly. For several machines, pass a `zenohd` router endpoint instead.
+
+Each put carries the message's simulation time (ns, int64 little-endian) as the Zenoh
+attachment, so a recorder can timestamp a payload without decoding it.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Generic, TypeVar
+
+import zenoh
+
+from bridge.errors import SwerveError
+from bridge.schemas.codec import SchemaDecodeError
+from bridge.schemas.fmu import VehicleCommand, VehicleCommandAck
+from bridge.schemas.registry import VEHICLE_COMMAND, message_type, stamp_ns
+
+T = TypeVar("T")
+
+NAMESPACE = "swerve"
+DEFAULT_PORT = 7447
+LOOPBACK_EPHEMERAL = "tcp/127.0.0.1:0"
+_ENDPOINT = re.compile(r"^(tcp|udp|tls|quic)/(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+
+
+def default_endpoint(instance: int = 0) -> str:
+    """The endpoint vehicle `instance`'s hub process listens on."""
+    return f"tcp/127.0.0.1:{DEFAULT_PORT + instance}"
+
+
+def vehicle_name(instance: int) -> str:
+    return f"v{instance}"
+
+
+def vehicle_key(vehicle: str, suffix: str) -> str:
+    """`vehicle_key("v0", "sim/truth")` -> `swerve/v0/sim/truth`."""
+    return f"{NAMESPACE}/{vehicle}/{suffix}"
+
+
+def parse_endpoint(text: str, source: str = "zenoh") -> str:
+    """A Zenoh locator `tcp/HOST:PORT`; a bare `HOST:PORT` means TCP."""
+    endpoint = text.strip()
+    if "/" not in endpoint:
+        endpoint = f"tcp/{endpoint}"
+    match = _ENDPOINT.match(endpoint)
+    if not match or not 0 <= int(match.group(3)) <= 65535:
+        raise SwerveError(f"{source}: endpoint: expected tcp/HOST:PORT, got {text!r}")
+    return endpoint
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """Where a session listens and what it connects to.
+
+    `router` switches to client mode through that `zenohd`. `connect_timeout` (s) makes an
+    unreachable connect endpoint an error; without it a peer keeps retrying in the
+    background, so processes may start in any order.
+    """
+
+    listen: tuple[str, ...] = (LOOPBACK_EPHEMERAL,)
+    connect: tuple[str, ...] = ()
+    router: str | None = None
+    connect_timeout: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "listen", tuple(parse_endpoint(e) for e in self.listen))
+        object.__setattr__(self, "connect", tuple(parse_endpoint(e) for e in self.connect))
+        if self.router is not None:
+            object.__setattr__(self, "router", parse_endpoint(self.router))
+
+    @classmethod
+    def hub(cls, instance: int = 0, router: str | None = None) -> SessionConfig:
+        """The vehicle's hub (the SITL or the bridge): listens on the well-known endpoint."""
+        return cls(listen=(default_endpoint(instance),), router=router)
+
+    @classmethod
+    def spoke(
+        cls, instance: int = 0, router: str | None = None, connect: str | None = None
+    ) -> SessionConfig:
+        """Any other process: connects to the hub (or `connect`), listens on an ephemeral port."""
+        target = connect if connect is not None else default_endpoint(instance)
+        return cls(connect=(target,), router=router)
+
+    def to_zenoh(self) -> zenoh.Config:
+        config = zenoh.Config()
+        _insert(config, "scouting/multicast/enabled", False)
+        _insert(config, "connect/retry", {"period_init_ms": 100, "period_max_ms": 1000})
+        if self.router is not None:
+            _insert(config, "mode", "client")
+            _insert(config, "connect/endpoints", [self.router])
+            _insert(config, "connect/timeout_ms", int(1000 * (self.connect_timeout or 3.0)))
+            _insert(config, "connect/exit_on_failure", True)
+            return config
+        _insert(config, "mode", "peer")
+        _insert(config, "listen/endpoints", list(self.listen))
+        _insert(config, "listen/exit_on_failure", True)
+        _insert(config, "connect/endpoints", list(self.connect))
+        if self.connect_timeout is not None:
+            _insert(config, "connect/timeout_ms", int(1000 * self.connect_timeout))
+            _insert(config, "connect/exit_on_failure", True)
+        return config
+
+
+def _insert(config: zenoh.Config, key: str, value: Any) -> None:
+    config.insert_json5(key, json.dumps(value))
+
+
+def _short(exc: Exception) -> str:
+    """Zenoh's error text without its source-file locations, on one line."""
+    text = re.sub(r"\s*at /\S+\.rs:\d+\.?", "", str(exc))
+    return " ".join(text.split()).rstrip(".")
+
+
+def open_session(config: SessionConfig | None = None) -> zenoh.Session:
+    """Open a session; an endpoint that cannot be bound or reached is a one-line SwerveError."""
+    config = config or SessionConfig()
+    try:
+        return zenoh.open(config.to_zenoh())
+    except zenoh.ZError as exc:
+        where = config.router or ", ".join(config.listen + config.connect)
+        raise SwerveError(f"zenoh: {where}: cannot open session, {_short(exc)}") from None
+
+
+def _stamp_attachment(message: Any) -> bytes:
+    return stamp_ns(message).to_bytes(8, "little", signed=True)
+
+
+def attachment_stamp(sample: zenoh.Sample) -> int | None:
+    """The simulation time (ns) a swerve publisher attached, if any."""
+    attachment = sample.attachment
+    if attachment is None:
+        return None
+    raw = attachment.to_bytes()
+    return int.from_bytes(raw, "little", signed=True) if len(raw) == 8 else None
+
+
+class TypedPublisher(Generic[T]):
+    """Publishes one message type on one key, with its stamp attached."""
+
+    def __init__(self, session: zenoh.Session, vehicle: str, suffix: str) -> None:
+        self.key = vehicle_key(vehicle, suffix)
+        self.type: type[T] = message_type(suffix)
+        self._publisher = session.declare_publisher(self.key)
+
+    def put(self, message: T) -> None:
+        if not isinstance(message, self.type):
+            raise TypeError(f"{self.key} carries {self.type.__name__}, got {type(message)}")
+        self._publisher.put(message.to_json(), attachment=_stamp_attachment(message))  # type: ignore[attr-defined]
+
+    def matched(self) -> bool:
+        """True once at least one subscriber is reachable (first puts before that are lost)."""
+        return bool(self._publisher.matching_status.matching)
+
+    def close(self) -> None:
+        self._publisher.undeclare()
+
+
+class TypedSubscriber(Generic[T]):
+    """Decodes one key's payloads into its message type and hands them to `callback`.
+
+    The callback runs on a Zenoh thread. Payloads that do not decode are counted in
+    `decode_errors` rather than raised there, where no one would see them.
+    """
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        vehicle: str,
+        suffix: str,
+        callback: Callable[[T], None],
+    ) -> None:
+        self.key = vehicle_key(vehicle, suffix)
+        self.type: type[T] = message_type(suffix)
+        self.decode_errors = 0
+        self._callback = callback
+        self._subscriber = session.declare_subscriber(self.key, self._on_sample)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        try:
+            message = self.type.from_json(sample.payload.to_bytes())  # type: ignore[attr-defined]
+        except SchemaDecodeError:
+            self.decode_errors += 1
+            return
+        self._callback(message)
+
+    def close(self) -> None:
+        self._subscriber.undeclare()
+
+
+class Latest(Generic[T]):
+    """The most recent message on a key, for loops that poll at their own rate."""
+
+    def __init__(self, session: zenoh.Session, vehicle: str, suffix: str) -> None:
+        self._lock = threading.Condition()
+        self._value: T | None = None
+        self.count = 0
+        self._subscriber = TypedSubscriber[T](session, vehicle, suffix, self._store)
+
+    def _store(self, message: T) -> None:
+        with self._lock:
+            self._value = message
+            self.count += 1
+            self._lock.notify_all()
+
+    def get(self) -> T | None:
+        with self._lock:
+            return self._value
+
+    def wait(self, timeout: float, newer_than: int = 0) -> T | None:
+        """Block until more than `newer_than` messages arrived (or timeout); the latest one."""
+        with self._lock:
+            self._lock.wait_for(lambda: self.count > newer_than, timeout=timeout)
+            return self._value
+
+    def close(self) -> None:
+        self._subscriber.close()
+
+
+RawCallback = Callable[[str, bytes, int | None], None]
+
+
+def subscribe_raw(session: zenoh.Session, key_expr: str, callback: RawCallback) -> Any:
+    """Every sample matching `key_expr` as (key, payload bytes, attached stamp ns or None).
+
+    For recorders and bridges that pass payloads through without decoding them.
+    """
+
+    def on_sample(sample: zenoh.Sample) -> None:
+        callback(str(sample.key_expr), sample.payload.to_bytes(), attachment_stamp(sample))
+
+    return session.declare_subscriber(key_expr, on_sample)
+
+
+def declare_command_queryable(
+    session: zenoh.Session,
+    vehicle: str,
+    handler: Callable[[VehicleCommand], VehicleCommandAck],
+) -> Any:
+    """Answer VehicleCommand queries on `.../fmu/in/vehicle_command` with the handler's ack."""
+    key = vehicle_key(vehicle, VEHICLE_COMMAND)
+
+    def on_query(query: zenoh.Query) -> None:
+        payload = query.payload
+        if payload is None:
+            query.reply_err(b"vehicle_command: empty query")
+            return
+        try:
+            command = VehicleCommand.from_json(payload.to_bytes())
+        except SchemaDecodeError as exc:
+            query.reply_err(str(exc).encode())
+            return
+        query.reply(key, handler(command).to_json())
+
+    return session.declare_queryable(key, on_query)
+
+
+def send_command(
+    session: zenoh.Session, vehicle: str, command: VehicleCommand, timeout: float = 1.0
+) -> VehicleCommandAck | None:
+    """Send a command through the bridge and wait for its ack (None: nobody answered)."""
+    key = vehicle_key(vehicle, VEHICLE_COMMAND)
+    replies = session.get(key, payload=command.to_json(), timeout=timeout)
+    for reply in replies:
+        if reply.ok is not None:
+            return VehicleCommandAck.from_json(reply.ok.payload.to_bytes())
+    return None

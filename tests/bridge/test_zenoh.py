@@ -1,0 +1,143 @@
+"""Real Zenoh sessions on loopback (ports 17400-17419): typed keys, mesh, errors."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
+
+from bridge.errors import SwerveError
+from bridge.schemas import SimTruth, VehicleCommand, VehicleCommandAck, VehicleTruth
+from bridge.schemas.registry import TRUTH
+from bridge.zenoh import (
+    Latest,
+    SessionConfig,
+    TypedPublisher,
+    TypedSubscriber,
+    declare_command_queryable,
+    open_session,
+    parse_endpoint,
+    send_command,
+    subscribe_raw,
+    vehicle_key,
+)
+
+HUB = "tcp/127.0.0.1:17401"
+
+
+def wait_until(predicate: Callable[[], bool], timeout: float = 5.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return predicate()
+
+
+def truth(stamp: float) -> SimTruth:
+    return SimTruth(
+        stamp=stamp,
+        vehicle=VehicleTruth((stamp, 1.0), (1.0, 0.0), 0.0),
+        obstacle_positions=[[5.0, 5.0]],
+        obstacle_velocities=[[0.0, 1.0]],
+        obstacle_radii=[1.0],
+    )
+
+
+@pytest.fixture(scope="module")
+def sessions() -> Iterator[tuple]:
+    hub = open_session(SessionConfig(listen=(HUB,)))
+    a = open_session(SessionConfig(connect=(HUB,)))
+    b = open_session(SessionConfig(connect=(HUB,)))
+    assert wait_until(lambda: len(a.info.peers_zid()) >= 2 and len(b.info.peers_zid()) >= 2)
+    yield hub, a, b
+    for session in (b, a, hub):
+        session.close()
+
+
+def test_typed_pub_sub_between_spokes(sessions: tuple) -> None:
+    _hub, a, b = sessions
+    latest: Latest[SimTruth] = Latest(b, "v3", TRUTH)
+    raw: list[tuple[str, bytes, int | None]] = []
+    raw_sub = subscribe_raw(b, "swerve/v3/**", lambda k, p, s: raw.append((k, p, s)))
+    publisher: TypedPublisher[SimTruth] = TypedPublisher(a, "v3", TRUTH)
+    assert wait_until(publisher.matched)
+    i = 0
+    while latest.count == 0 and i < 200:
+        publisher.put(truth(0.5 + i))
+        i += 1
+        time.sleep(0.01)
+    got = latest.wait(timeout=2.0)
+    assert isinstance(got, SimTruth) and got.obstacle_radii.tolist() == [1.0]
+    assert wait_until(lambda: len(raw) > 0)
+    key, payload, stamp = raw[0]
+    assert key == vehicle_key("v3", TRUTH) == "swerve/v3/sim/truth"
+    assert stamp == round(SimTruth.from_json(payload).stamp * 1e9)
+    with pytest.raises(TypeError):
+        publisher.put(VehicleCommand(timestamp=0, command=400))  # type: ignore[arg-type]
+    raw_sub.undeclare()
+    latest.close()
+    publisher.close()
+
+
+def test_undecodable_payload_is_counted_not_raised(sessions: tuple) -> None:
+    _hub, a, b = sessions
+    got: list[SimTruth] = []
+    sub: TypedSubscriber[SimTruth] = TypedSubscriber(b, "v4", TRUTH, got.append)
+    pub = a.declare_publisher("swerve/v4/sim/truth")
+    assert wait_until(lambda: pub.matching_status.matching)
+    pub.put(b"{broken")
+    pub.put(truth(1.0).to_json())
+    assert wait_until(lambda: len(got) == 1)
+    assert sub.decode_errors == 1
+    sub.close()
+    pub.undeclare()
+
+
+def test_command_queryable_returns_ack(sessions: tuple) -> None:
+    hub, a, _b = sessions
+    seen: list[VehicleCommand] = []
+
+    def handle(command: VehicleCommand) -> VehicleCommandAck:
+        seen.append(command)
+        return VehicleCommandAck(timestamp=command.timestamp, command=command.command, result=0)
+
+    queryable = declare_command_queryable(hub, "v5", handle)
+    ack = None
+    deadline = time.monotonic() + 5.0
+    while ack is None and time.monotonic() < deadline:
+        ack = send_command(a, "v5", VehicleCommand(timestamp=7, command=400, param1=1), 0.5)
+    assert ack is not None and ack.accepted and ack.command == 400
+    assert seen[0].param1 == 1.0
+    queryable.undeclare()
+
+
+def test_busy_listen_endpoint_is_one_line_error(sessions: tuple) -> None:
+    with pytest.raises(SwerveError) as info:
+        open_session(SessionConfig(listen=(HUB,)))
+    message = str(info.value)
+    assert "\n" not in message and ".rs" not in message
+    assert HUB in message and "in use" in message
+
+
+def test_unreachable_router_is_one_line_error() -> None:
+    config = SessionConfig(router="tcp/127.0.0.1:17419", connect_timeout=0.3)
+    with pytest.raises(SwerveError, match=r"tcp/127.0.0.1:17419: cannot open session"):
+        open_session(config)
+
+
+@pytest.mark.parametrize("text", ["tcp/127.0.0.1", "http://x:1", "tcp/host:99999", ""])
+def test_bad_endpoint_rejected(text: str) -> None:
+    with pytest.raises(SwerveError, match="endpoint"):
+        parse_endpoint(text)
+
+
+def test_endpoint_forms_and_roles() -> None:
+    assert parse_endpoint("127.0.0.1:7447") == "tcp/127.0.0.1:7447"
+    assert SessionConfig.hub(2).listen == ("tcp/127.0.0.1:7449",)
+    spoke = SessionConfig.spoke(1)
+    assert spoke.connect == ("tcp/127.0.0.1:7448",) and spoke.listen == ("tcp/127.0.0.1:0",)
+    config = SessionConfig.spoke(router="10.0.0.2:7447").to_zenoh()
+    assert config.get_json("mode") == '"client"'
+    assert config.get_json("scouting/multicast/enabled") == "false"
