@@ -171,6 +171,10 @@ class VehicleLink(ABC):
         """Send a MAV_CMD and return the MAV_RESULT of its ACK; LinkError without one."""
 
     @abstractmethod
+    def fileno(self) -> int:
+        """A descriptor that turns readable when something arrives (for `select`)."""
+
+    @abstractmethod
     def close(self) -> None:
         """Release the transport."""
 

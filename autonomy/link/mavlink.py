@@ -90,6 +90,9 @@ class MavlinkLink(VehicleLink):
         else:
             self.conn.mav.set_send_callback(lambda msg: hook(bytes(msg.get_msgbuf()), True))
 
+    def fileno(self) -> int:
+        return self.conn.fd
+
     def close(self) -> None:
         self.conn.close()
 

@@ -1,0 +1,99 @@
+"""The sensor feed: scan + detections from `swerve/<v>/perception/...` on Zenoh.
+
+A sensor driver publishes both for the same instant with the same stamp (on the autopilot's
+clock, so the node can pair them with telemetry). Zenoh delivers on its own threads; the node
+waits here for the next complete pair, so it never plans on half a sensor frame.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import threading
+import time
+from dataclasses import dataclass
+
+from bridge.schemas.perception import Detections, Scan
+from bridge.schemas.registry import DETECTIONS, SCAN
+
+
+@dataclass(frozen=True)
+class Perception:
+    """One sensor frame: the scan and the detections that came with it."""
+
+    stamp: float
+    scan: Scan
+    detections: Detections
+
+
+class PerceptionFeed:
+    """Latest complete perception frame, with a blocking wait for a newer one."""
+
+    def __init__(self) -> None:
+        self._cond = threading.Condition()
+        self._scans: dict[float, Scan] = {}
+        self._detections: dict[float, Detections] = {}
+        self._latest: Perception | None = None
+        self.frames = 0
+        self._wake_r, self._wake_w = os.pipe()
+        os.set_blocking(self._wake_r, False)
+        os.set_blocking(self._wake_w, False)
+
+    def subscribe(self, session, vehicle: str) -> list:
+        """Declare the two subscribers on `session`; the caller keeps the handles alive."""
+        from bridge.zenoh import TypedSubscriber
+
+        return [
+            TypedSubscriber(session, vehicle, SCAN, self.push),
+            TypedSubscriber(session, vehicle, DETECTIONS, self.push),
+        ]
+
+    def push(self, message: Scan | Detections) -> None:
+        """Add one decoded message (the Zenoh callbacks and tests come through here)."""
+        with self._cond:
+            store = self._scans if isinstance(message, Scan) else self._detections
+            store[message.stamp] = message
+            stamp = message.stamp
+            if stamp in self._scans and stamp in self._detections:
+                if self._latest is None or stamp > self._latest.stamp:
+                    self._latest = Perception(
+                        stamp, self._scans.pop(stamp), self._detections.pop(stamp)
+                    )
+                    self.frames += 1
+                    self._cond.notify_all()
+                    with contextlib.suppress(BlockingIOError):  # full of wake-ups already
+                        os.write(self._wake_w, b"!")
+                for old in [s for s in self._scans if s <= stamp]:
+                    del self._scans[old]
+                for old in [s for s in self._detections if s <= stamp]:
+                    del self._detections[old]
+
+    def latest(self) -> Perception | None:
+        return self._latest
+
+    def fileno(self) -> int:
+        """Readable when a new frame came: lets the node `select` on MAVLink and perception."""
+        return self._wake_r
+
+    def drain(self) -> None:
+        """Clear the wake-ups (call before looking at `latest`)."""
+        try:
+            while os.read(self._wake_r, 4096):
+                pass
+        except BlockingIOError:
+            pass
+
+    def close(self) -> None:
+        os.close(self._wake_r)
+        os.close(self._wake_w)
+
+    def wait_newer(self, stamp: float, timeout: float) -> Perception | None:
+        """The latest frame if newer than `stamp`, waiting up to `timeout` s of wall time."""
+        deadline = time.monotonic() + timeout
+        with self._cond:
+            while self._latest is None or self._latest.stamp <= stamp:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return None
+                self._cond.wait(left)
+            return self._latest

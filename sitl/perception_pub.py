@@ -1,0 +1,219 @@
+"""Simulated perception and ground truth on Zenoh, from the SITL's step listeners.
+
+After every world step the SITL calls `PerceptionPublisher.on_step`, which casts the sensor
+from the vehicle's true pose and publishes, all stamped with simulation time (the same clock
+as the autopilot's `time_boot_ms`, which is what lets `swerve fly` pair frames with
+telemetry and answer lockstep steps):
+
+- `swerve/<v>/perception/scan` and `.../perception/detections` (what a sensor driver gives),
+- `swerve/<v>/sim/truth` (vehicle, every obstacle, contacts that began since the last one).
+
+Frames go out at the sensor rate (every `run.dt`). `swerve/<v>/sim/reset` is a queryable
+that takes a scenario (YAML or JSON, as `scenario_to_dict` writes it) and resets the world,
+the vehicle and the clock without restarting the process.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import yaml
+
+from bridge.errors import SwerveError
+from bridge.schemas.perception import Detections, Scan
+from bridge.schemas.registry import DETECTIONS, SCAN, TRUTH
+from bridge.schemas.truth import CollisionEvent, SimTruth, VehicleTruth
+from bridge.zenoh import TypedPublisher, vehicle_key
+from sitl.scenario import Scenario, parse_scenario
+from sitl.sensor import RaySensor
+from sitl.world import World
+
+RESET_KEY = "sim/reset"
+
+
+@dataclass(frozen=True)
+class Pose:
+    """The vehicle's true planar state in local NED, as the SITL hands it over."""
+
+    time: float
+    north: float
+    east: float
+    yaw: float
+    v_north: float = 0.0
+    v_east: float = 0.0
+    yaw_rate: float = 0.0
+    altitude: float = 0.0
+
+
+@dataclass(frozen=True)
+class Frame:
+    """What one sensor instant produced (returned for tests and the in-process users)."""
+
+    scan: Scan
+    detections: Detections
+    truth: SimTruth
+
+
+def sense(
+    world: World,
+    sensor: RaySensor,
+    pose: Pose,
+    rng: np.random.Generator,
+    collisions: tuple[CollisionEvent, ...] = (),
+    collision_count: int = 0,
+) -> Frame:
+    """Cast the sensor at the vehicle's map position and read the truth (no publishing)."""
+    start = world.scenario.vehicle.start
+    xy = (start[0] + pose.north, start[1] + pose.east)
+    scan = sensor.scan(world, xy, pose.yaw, stamp=pose.time)
+    detections = sensor.detect(world, rng)
+    detections = Detections(stamp=pose.time, items=detections.items)
+    obstacles = world.obstacles
+    truth = SimTruth(
+        stamp=pose.time,
+        vehicle=VehicleTruth(
+            position=xy,
+            velocity=(pose.v_north, pose.v_east),
+            yaw=pose.yaw,
+            altitude=pose.altitude,
+            radius=world.scenario.vehicle.radius,
+            yaw_rate=pose.yaw_rate,
+        ),
+        obstacle_positions=obstacles.positions,
+        obstacle_velocities=obstacles.velocities,
+        obstacle_radii=obstacles.radii,
+        collisions=collisions,
+        collision_count=collision_count,
+    )
+    return Frame(scan, detections, truth)
+
+
+class ContactTracker:
+    """Collisions as events: a contact counts once, when it begins."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self._touching: set[tuple[str, int | None]] = set()
+
+    def reset(self) -> None:
+        self.count = 0
+        self._touching = set()
+
+    def update(self, world: World, xy: tuple[float, float], now: float) -> tuple:
+        radius = world.scenario.vehicle.radius
+        touching: set[tuple[str, int | None]] = set()
+        if world.static.disc_hits_static(xy[0], xy[1], radius):
+            touching.add(("static", None))
+        obstacles = world.obstacles
+        if len(obstacles.radii):
+            gaps = np.hypot(*(obstacles.positions - np.asarray(xy)).T) - obstacles.radii - radius
+            touching.update(("dynamic", int(i)) for i in np.flatnonzero(gaps < 0.0))
+        new = sorted(touching - self._touching, key=lambda k: (k[0], -1 if k[1] is None else k[1]))
+        self._touching = touching
+        self.count += len(new)
+        return tuple(CollisionEvent(now, kind, index, xy) for kind, index in new)
+
+
+class PerceptionPublisher:
+    """Publishes perception and truth for one vehicle at the sensor rate."""
+
+    def __init__(
+        self,
+        session: Any,
+        vehicle: str,
+        world: World,
+        on_collision: Callable[[CollisionEvent], None] | None = None,
+    ) -> None:
+        self.world = world
+        self.vehicle = vehicle
+        self._session = session
+        self._scan = TypedPublisher[Scan](session, vehicle, SCAN)
+        self._detections = TypedPublisher[Detections](session, vehicle, DETECTIONS)
+        self._truth = TypedPublisher[SimTruth](session, vehicle, TRUTH)
+        self._on_collision = on_collision
+        self._queryable = None
+        self.frames = 0
+        self._setup(world.scenario)
+
+    def _setup(self, scenario: Scenario) -> None:
+        self.sensor = RaySensor(scenario.sensor)
+        self.rng = np.random.default_rng(scenario.seed)
+        self.period = scenario.run.dt
+        self.contacts = ContactTracker()
+        self._next = -math.inf
+
+    def reset(self, scenario: Scenario) -> None:
+        """After the SITL reset its world: restart the sensor rate, noise and contact count."""
+        self._setup(scenario)
+
+    def on_step(self, pose: Pose) -> Frame | None:
+        """Step listener: publish a frame when the sensor period has elapsed."""
+        if pose.time < self._next - 1e-6:
+            return None
+        self._next = max(self._next, pose.time) + self.period  # accumulate deadlines
+        start = self.world.scenario.vehicle.start
+        xy = (start[0] + pose.north, start[1] + pose.east)
+        events = self.contacts.update(self.world, xy, pose.time)
+        frame = sense(self.world, self.sensor, pose, self.rng, events, self.contacts.count)
+        scan, detections, truth = frame.scan, frame.detections, frame.truth
+        # Truth first: by the time a subscriber sees the whole perception frame, the truth for
+        # that instant is already out (the recorder and the batch runner rely on it).
+        self._truth.put(truth)
+        self._detections.put(detections)
+        self._scan.put(scan)
+        self.frames += 1
+        if self._on_collision is not None:
+            for event in events:
+                self._on_collision(event)
+        return frame
+
+    def serve_reset(self, reset: Callable[[Scenario], None]) -> None:
+        """Declare `swerve/<v>/sim/reset`: payload = a scenario; reply `ok` or an error."""
+        key = vehicle_key(self.vehicle, RESET_KEY)
+
+        def on_query(query: Any) -> None:
+            try:
+                scenario = parse_reset_payload(query.payload.to_bytes() if query.payload else b"")
+                reset(scenario)
+            except SwerveError as exc:
+                query.reply_err(str(exc).encode())
+                return
+            query.reply(key, b"ok")
+
+        self._queryable = self._session.declare_queryable(key, on_query)
+
+    def close(self) -> None:
+        for publisher in (self._scan, self._detections, self._truth):
+            publisher.close()
+        if self._queryable is not None:
+            self._queryable.undeclare()
+
+
+def parse_reset_payload(payload: bytes) -> Scenario:
+    """A scenario from a reset query (YAML or JSON mapping); one-line errors."""
+    try:
+        data = yaml.safe_load(payload.decode()) if payload else None
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise SwerveError(f"sim/reset: payload: not YAML or JSON, got {exc!s:.80}") from None
+    if not isinstance(data, dict):
+        raise SwerveError(f"sim/reset: payload: expected a scenario mapping, got {data!r:.60}")
+    return parse_scenario(data, "sim/reset")
+
+
+def request_reset(session: Any, vehicle: str, scenario: Scenario, timeout: float = 5.0) -> None:
+    """Ask a running SITL to reset to `scenario` (the batch runner's per-trial reset)."""
+    import json
+
+    from sitl.scenario import scenario_to_dict
+
+    key = vehicle_key(vehicle, RESET_KEY)
+    payload = json.dumps(scenario_to_dict(scenario)).encode()
+    for reply in session.get(key, payload=payload, timeout=timeout):
+        if reply.ok is not None:
+            return
+        raise SwerveError(f"sim/reset: {reply.err.payload.to_bytes().decode(errors='replace')}")
+    raise SwerveError(f"sim/reset: {key}: no simulator answered within {timeout:g} s")

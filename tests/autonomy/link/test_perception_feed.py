@@ -1,0 +1,91 @@
+"""Perception from the SITL's publisher to the autonomy's feed over real Zenoh on loopback."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from autonomy.link.perception import PerceptionFeed
+from bridge.errors import SwerveError
+from bridge.zenoh import Latest, SessionConfig, open_session
+from sitl.perception_pub import PerceptionPublisher, Pose, request_reset
+from sitl.scenario import default_scenario
+from sitl.world import World
+
+ENDPOINT = "tcp/127.0.0.1:17510"
+
+
+@pytest.fixture(scope="module")
+def sessions():
+    hub = open_session(SessionConfig(listen=(ENDPOINT,)))
+    spoke = open_session(SessionConfig(connect=(ENDPOINT,)))
+    yield hub, spoke
+    spoke.close()
+    hub.close()
+
+
+def _wait(predicate, timeout: float = 3.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while not predicate() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return predicate()
+
+
+def test_frames_arrive_paired_and_stamped_at_the_sensor_rate(sessions) -> None:
+    hub, spoke = sessions
+    world = World(default_scenario())
+    publisher = PerceptionPublisher(hub, "v3", world)
+    feed = PerceptionFeed()
+    handles = feed.subscribe(spoke, "v3")
+    truth = Latest(spoke, "v3", "sim/truth")
+    assert _wait(publisher._scan.matched)
+    published = []
+    dt = world.scenario.run.dt
+    for k in range(12):  # physics-rate steps of dt/2: every other one is a sensor instant
+        t = round(k * dt / 2, 6)
+        pose = Pose(time=t, north=1.0 + t, east=0.5, yaw=0.7)
+        if publisher.on_step(pose) is not None:
+            published.append(t)
+        world.step(dt / 2)
+    assert published == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+    assert _wait(lambda: feed.latest() is not None and feed.latest().stamp == published[-1])
+    frame = feed.latest()
+    assert frame.scan.stamp == frame.detections.stamp == published[-1]
+    start = world.scenario.vehicle.start
+    assert frame.scan.origin == pytest.approx((start[0] + 1.5, start[1] + 0.5))
+    assert feed.wait_newer(frame.stamp, timeout=0.05) is None
+    assert _wait(lambda: truth.get() is not None and truth.get().stamp == published[-1])
+    assert len(truth.get().obstacle_radii) == 20
+    feed.close()
+    for h in handles:
+        h.close()
+    truth.close()
+    publisher.close()
+
+
+def test_reset_queryable_resets_to_the_given_scenario(sessions) -> None:
+    hub, spoke = sessions
+    world = World(default_scenario())
+    publisher = PerceptionPublisher(hub, "v4", world)
+    seen = []
+
+    def reset(scenario) -> None:
+        world.reset(scenario)
+        publisher.reset(scenario)
+        seen.append(scenario)
+
+    publisher.serve_reset(reset)
+    time.sleep(0.2)
+    wanted = default_scenario()
+    from dataclasses import replace
+
+    wanted = replace(wanted, seed=wanted.seed + 5)
+    request_reset(spoke, "v4", wanted, timeout=3.0)
+    assert seen and seen[0].seed == wanted.seed and world.scenario.seed == wanted.seed
+    with pytest.raises(SwerveError, match="no simulator answered"):
+        request_reset(spoke, "v9", wanted, timeout=0.3)
+    replies = list(spoke.get("swerve/v4/sim/reset", payload=b"map: 3", timeout=3.0))
+    assert replies and replies[0].err is not None
+    assert b"map" in replies[0].err.payload.to_bytes()
+    publisher.close()
