@@ -1,0 +1,346 @@
+"""Dataset files: a grid of scenario settings x seeds x trials, and the planner combinations.
+
+A dataset YAML (see DESIGN.md) becomes a typed `Dataset`, validated once: every grid key is
+a dotted scenario key checked against the scenario schema, unknown keys are errors, and
+errors name the file, the key and the value in one line. Expansion is deterministic:
+
+- maps: every combination of the grid's listed values (in file order, the last key varying
+  fastest) x `seeds` maps each; map_id = setting index x seeds + seed index; the map's
+  scenario seed is base seed + seed index (so settings share layouts seed by seed, as in the
+  paper's reference code); a `{uniform: [a, b]}` value is drawn per map from a generator
+  seeded by (scenario seed, map_id).
+- trials: start/goal pairs (pair-major) x max speeds; `per_map` keeps a fixed subset per map,
+  drawn from a generator seeded by (trials.seed, scenario seed, map_id); every kept trial is
+  flown by every combination.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+import yaml
+
+from bridge.config import ConfigError, build
+from sitl.motion import ObstacleState
+from sitl.obstacles import generate_obstacles
+from sitl.scenario import (
+    AutonomyConfig,
+    ObstacleItem,
+    Scenario,
+    apply_overrides,
+    parse_scenario,
+    scenario_to_dict,
+)
+
+Vec2 = tuple[float, float]
+Combination = AutonomyConfig  # one planner x gaze pair
+GRID3X3 = "grid3x3"
+_TOP_KEYS = ("name", "base", "grid", "seeds", "trials", "combinations")
+_TRIAL_KEYS = ("start_goal", "max_speed", "per_map", "seed")
+
+
+@dataclass(frozen=True)
+class Uniform:
+    """A grid value drawn uniformly per map from [low, high]."""
+
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
+class GridAxis:
+    key: str  # dotted scenario key, e.g. obstacles.random.count
+    values: tuple[Any, ...] | Uniform
+
+
+@dataclass(frozen=True)
+class StartGoal:
+    start: Vec2
+    goal: Vec2
+
+
+@dataclass(frozen=True)
+class TrialsConfig:
+    start_goal: tuple[StartGoal, ...] | None  # None: grid3x3 of the map
+    max_speed: tuple[float, ...]
+    per_map: int | None  # None: every trial
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Dataset:
+    name: str
+    source: str  # the file it came from, for messages
+    base: Scenario
+    grid: tuple[GridAxis, ...]
+    seeds: int
+    trials: TrialsConfig
+    combinations: tuple[Combination, ...]
+
+    @property
+    def settings(self) -> int:
+        return int(
+            np.prod([1 if isinstance(a.values, Uniform) else len(a.values) for a in self.grid])
+        )
+
+    @property
+    def map_count(self) -> int:
+        return self.settings * self.seeds
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    map_id: int
+    setting: tuple[tuple[str, Any], ...]  # grid key -> the value this map uses
+    seed_index: int
+    scenario: Scenario
+
+
+@dataclass(frozen=True)
+class Trial:
+    map_id: int
+    trial: int  # index into the map's full trial list
+    start: Vec2
+    goal: Vec2
+    max_speed: float
+    planner: str
+    gaze: str
+
+
+def combination_label(combination: Combination) -> str:
+    """`gaze+planner`, the paper's way of naming a combination (e.g. fullrange+mpc)."""
+    return f"{combination.gaze}+{combination.planner}"
+
+
+# ---- parsing -------------------------------------------------------------------------------
+
+
+def load_dataset(path: str | Path) -> Dataset:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read dataset file: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise ConfigError(f"{path}: not valid YAML{where}") from None
+    return parse_dataset(data, str(path), default_name=path.stem)
+
+
+def parse_dataset(data: Any, source: str, default_name: str = "dataset") -> Dataset:
+    """Validate plain data (as read from YAML) into a `Dataset`."""
+    if not isinstance(data, dict):
+        _fail(source, "top level", "expected a mapping", data)
+    _check_keys(source, "", data, _TOP_KEYS)
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name:
+        _fail(source, "name", "expected a non-empty string", name)
+    base_data = data.get("base") or {}
+    if not isinstance(base_data, dict):
+        _fail(source, "base", "expected a mapping of scenario keys", base_data)
+    base = parse_scenario(base_data, f"{source}: base")
+    grid = _parse_grid(source, data.get("grid") or {}, base)
+    seeds = data.get("seeds", 1)
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        _fail(source, "seeds", "expected an integer >= 1", seeds)
+    trials = _parse_trials(source, data.get("trials") or {}, base)
+    combinations = _parse_combinations(source, data.get("combinations"), base)
+    return Dataset(name, source, base, grid, seeds, trials, combinations)
+
+
+def _fail(source: str, key: str, what: str, value: Any) -> NoReturn:
+    raise ConfigError(f"{source}: {key}: {what}, got {value!r}")
+
+
+def _check_keys(source: str, path: str, data: dict, known: tuple[str, ...]) -> None:
+    for key in data:
+        if key not in known:
+            where = f"{path}.{key}" if path else str(key)
+            raise ConfigError(f"{source}: {where}: unknown key (known keys: {', '.join(known)})")
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _parse_grid(source: str, grid: Any, base: Scenario) -> tuple[GridAxis, ...]:
+    if not isinstance(grid, dict):
+        _fail(source, "grid", "expected a mapping of dotted scenario keys to value lists", grid)
+    base_data = scenario_to_dict(base)
+    axes = []
+    for key, raw in grid.items():
+        where = f"grid.{key}"
+        if isinstance(raw, dict):
+            _check_keys(source, where, raw, ("uniform",))
+            bounds = raw.get("uniform")
+            ok = isinstance(bounds, list) and len(bounds) == 2 and all(map(_is_number, bounds))
+            if not ok or not bounds[0] < bounds[1]:
+                _fail(source, f"{where}.uniform", "expected [low, high] with low < high", bounds)
+            values: tuple[Any, ...] | Uniform = Uniform(float(bounds[0]), float(bounds[1]))
+            samples = [float(bounds[0]), float(bounds[1])]
+        elif isinstance(raw, list) and raw:
+            values = tuple(raw)
+            samples = list(raw)
+        else:
+            _fail(source, where, "expected a non-empty list of values or {uniform: [a, b]}", raw)
+        for value in samples:
+            parse_scenario(apply_overrides(base_data, {key: value}), f"{source}: grid")
+        axes.append(GridAxis(str(key), values))
+    return tuple(axes)
+
+
+def _parse_trials(source: str, data: Any, base: Scenario) -> TrialsConfig:
+    if not isinstance(data, dict):
+        _fail(source, "trials", "expected a mapping", data)
+    _check_keys(source, "trials", data, _TRIAL_KEYS)
+    raw_pairs = data.get("start_goal", GRID3X3)
+    if raw_pairs == GRID3X3:
+        pairs = None
+    elif isinstance(raw_pairs, list) and raw_pairs:
+        pairs = tuple(
+            build(StartGoal, item, source, f"trials.start_goal[{i}]")
+            for i, item in enumerate(raw_pairs)
+        )
+        w, h = base.map.size
+        for i, pair in enumerate(pairs):
+            for point in (pair.start, pair.goal):
+                if not (0.0 <= point[0] <= w and 0.0 <= point[1] <= h):
+                    _fail(source, f"trials.start_goal[{i}]", "point outside the map", list(point))
+    else:
+        _fail(
+            source,
+            "trials.start_goal",
+            f"expected {GRID3X3} or a list of {{start, goal}}",
+            raw_pairs,
+        )
+    speeds = data.get("max_speed", [base.vehicle.max_speed])
+    if (
+        not isinstance(speeds, list)
+        or not speeds
+        or not all(_is_number(s) and s > 0 for s in speeds)
+    ):
+        _fail(source, "trials.max_speed", "expected a non-empty list of speeds > 0", speeds)
+    per_map = data.get("per_map")
+    if per_map is not None and (
+        isinstance(per_map, bool) or not isinstance(per_map, int) or per_map < 1
+    ):
+        _fail(source, "trials.per_map", "expected an integer >= 1", per_map)
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        _fail(source, "trials.seed", "expected an integer >= 0", seed)
+    return TrialsConfig(pairs, tuple(float(s) for s in speeds), per_map, seed)
+
+
+def _parse_combinations(source: str, data: Any, base: Scenario) -> tuple[Combination, ...]:
+    if data is None:
+        return (base.autonomy,)
+    if not isinstance(data, list) or not data:
+        _fail(source, "combinations", "expected a non-empty list of {planner, gaze}", data)
+    combos = tuple(
+        build(AutonomyConfig, item, source, f"combinations[{i}]") for i, item in enumerate(data)
+    )
+    if len(set(combos)) != len(combos):
+        _fail(source, "combinations", "expected each combination once", data)
+    return combos
+
+
+# ---- expansion -----------------------------------------------------------------------------
+
+
+def expand_maps(dataset: Dataset) -> tuple[MapSpec, ...]:
+    """Every map of the dataset, in map_id order."""
+    base_data = scenario_to_dict(dataset.base)
+    slots = [
+        [None] if isinstance(axis.values, Uniform) else list(axis.values) for axis in dataset.grid
+    ]
+    maps = []
+    for setting_index, combo in enumerate(itertools.product(*slots)):
+        for seed_index in range(dataset.seeds):
+            map_id = setting_index * dataset.seeds + seed_index
+            seed = dataset.base.seed + seed_index
+            rng = np.random.default_rng([seed, map_id])
+            setting = []
+            for axis, value in zip(dataset.grid, combo, strict=True):
+                if isinstance(axis.values, Uniform):
+                    value = float(rng.uniform(axis.values.low, axis.values.high))
+                setting.append((axis.key, value))
+            data = apply_overrides(base_data, dict(setting))
+            data["seed"] = seed
+            data["name"] = f"{dataset.name}-{map_id:04d}"
+            scenario = parse_scenario(data, f"{dataset.source}: map {map_id}")
+            maps.append(MapSpec(map_id, tuple(setting), seed_index, scenario))
+    return tuple(maps)
+
+
+def grid3x3(size: Vec2, margin: float = 4.0) -> tuple[StartGoal, ...]:
+    """The ordered pairs of distinct points of {margin, middle, size - margin}^2 (72)."""
+    xs = (margin, size[0] / 2.0, size[0] - margin)
+    ys = (margin, size[1] / 2.0, size[1] - margin)
+    points = [(float(x), float(y)) for x in xs for y in ys]
+    return tuple(StartGoal(a, b) for a in points for b in points if a != b)
+
+
+def trial_points(dataset: Dataset, spec: MapSpec) -> tuple[tuple[StartGoal, float], ...]:
+    """The map's full trial list: start/goal pairs (pair-major) x max speeds."""
+    pairs = dataset.trials.start_goal or grid3x3(spec.scenario.map.size)
+    return tuple((pair, speed) for pair in pairs for speed in dataset.trials.max_speed)
+
+
+def selected_trials(dataset: Dataset, spec: MapSpec) -> tuple[int, ...]:
+    """Indices of the trials flown on this map: all, or the map's fixed per_map subset."""
+    total = len(trial_points(dataset, spec))
+    keep = dataset.trials.per_map
+    if keep is None or keep >= total:
+        return tuple(range(total))
+    rng = np.random.default_rng([dataset.trials.seed, spec.scenario.seed, spec.map_id])
+    return tuple(sorted(int(i) for i in rng.choice(total, size=keep, replace=False)))
+
+
+def expand_trials(dataset: Dataset, maps: tuple[MapSpec, ...] | None = None) -> tuple[Trial, ...]:
+    """Every flight: maps x kept trials x combinations, in that order."""
+    trials = []
+    for spec in expand_maps(dataset) if maps is None else maps:
+        points = trial_points(dataset, spec)
+        for index in selected_trials(dataset, spec):
+            pair, speed = points[index]
+            for combo in dataset.combinations:
+                trials.append(
+                    Trial(
+                        spec.map_id, index, pair.start, pair.goal, speed, combo.planner, combo.gaze
+                    )
+                )
+    return tuple(trials)
+
+
+def frozen_obstacles(scenario: Scenario, state: ObstacleState | None = None) -> Scenario:
+    """The scenario with its generated obstacles written out as explicit items.
+
+    A map's obstacles then stay the same whatever start a trial uses (generation keeps
+    clear of `vehicle.start`, so regenerating per trial would change the map).
+    """
+    state = generate_obstacles(scenario) if state is None else state
+    items = tuple(
+        ObstacleItem((float(p[0]), float(p[1])), (float(v[0]), float(v[1])), float(r))
+        for p, v, r in zip(state.positions, state.velocities, state.radii, strict=True)
+    )
+    obstacles = dataclasses.replace(scenario.obstacles, items=items, random=None)
+    return dataclasses.replace(scenario, obstacles=obstacles)
+
+
+def trial_scenario(spec: MapSpec, trial: Trial) -> Scenario:
+    """The scenario one flight runs: the map's obstacles, the trial's start, goal, speed and
+    planner combination."""
+    scenario = frozen_obstacles(spec.scenario)
+    vehicle = dataclasses.replace(
+        scenario.vehicle, start=trial.start, goal=trial.goal, max_speed=trial.max_speed
+    )
+    autonomy = AutonomyConfig(planner=trial.planner, gaze=trial.gaze)  # type: ignore[arg-type]
+    return dataclasses.replace(scenario, vehicle=vehicle, autonomy=autonomy)

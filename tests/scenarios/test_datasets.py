@@ -1,0 +1,154 @@
+"""Dataset files: expansion counts, determinism, and one-line errors naming file and key."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from bridge.config import ConfigError
+from scenarios.datasets import (
+    expand_maps,
+    expand_trials,
+    frozen_obstacles,
+    grid3x3,
+    load_dataset,
+    parse_dataset,
+    selected_trials,
+    trial_points,
+    trial_scenario,
+)
+from sitl.obstacles import generate_obstacles
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def test_dataset1_has_540_maps_of_216_trials() -> None:
+    dataset = load_dataset(SCENARIOS / "dataset1.yaml")
+    maps = expand_maps(dataset)
+    assert len(maps) == dataset.map_count == 540
+    assert [m.map_id for m in maps] == list(range(540))
+    assert len(trial_points(dataset, maps[0])) == 216
+    assert len(grid3x3((50.0, 50.0))) == 72
+    settings = {m.setting for m in maps}
+    assert len(settings) == 27
+    first = dict(maps[0].setting)
+    assert first == {
+        "obstacles.random.count": 10,
+        "obstacles.random.radius": 0.5,
+        "obstacles.random.speed": 2.0,
+    }
+    assert maps[0].scenario.obstacles.random.count == 10
+    assert maps[-1].scenario.obstacles.random.speed == 6.0
+    assert [m.scenario.seed for m in maps[:21]] == [*range(20), 0]
+
+
+@pytest.mark.parametrize("name", ["dataset2_speeds", "dataset2_sizes", "dataset2_rvo"])
+def test_dataset2_files_have_45_maps(name: str) -> None:
+    maps = expand_maps(load_dataset(SCENARIOS / f"{name}.yaml"))
+    assert len(maps) == 45
+    assert len({m.scenario.name for m in maps}) == 45
+
+
+def test_quick_is_small() -> None:
+    dataset = load_dataset(SCENARIOS / "quick.yaml")
+    trials = expand_trials(dataset)
+    assert len(expand_maps(dataset)) == 4
+    assert len(trials) == 4 * 3 * 2
+    keys = {(t.map_id, t.trial, t.planner, t.gaze) for t in trials}
+    assert len(keys) == len(trials)
+
+
+def _data(**changes) -> dict:
+    data = {
+        "name": "tiny",
+        "base": {"obstacles": {"random": {"count": 5}}},
+        "grid": {"obstacles.random.speed": [2.0, 4.0]},
+        "seeds": 3,
+        "trials": {"start_goal": "grid3x3", "max_speed": [2.0, 4.0, 6.0], "per_map": 10},
+        "combinations": [{"planner": "local_primitives", "gaze": "fullrange"}],
+    }
+    data.update(changes)
+    return data
+
+
+def test_per_map_subsets_are_fixed_and_differ_between_maps() -> None:
+    dataset = parse_dataset(_data(), "tiny.yaml")
+    again = parse_dataset(_data(), "tiny.yaml")
+    maps = expand_maps(dataset)
+    subsets = [selected_trials(dataset, m) for m in maps]
+    assert subsets == [selected_trials(again, m) for m in expand_maps(again)]
+    assert all(len(s) == 10 and list(s) == sorted(set(s)) for s in subsets)
+    assert len(set(subsets)) > 1
+    assert expand_trials(dataset) == expand_trials(again)
+
+
+def test_uniform_grid_values_are_drawn_per_map_within_bounds() -> None:
+    data = _data(grid={"obstacles.random.speed": {"uniform": [2.0, 6.0]}}, seeds=6)
+    maps = expand_maps(parse_dataset(data, "u.yaml"))
+    speeds = [m.scenario.obstacles.random.speed for m in maps]
+    assert len(maps) == 6 and all(2.0 <= s <= 6.0 for s in speeds)
+    assert len(set(speeds)) == 6
+    assert speeds == [
+        m.scenario.obstacles.random.speed for m in expand_maps(parse_dataset(data, "u"))
+    ]
+
+
+def test_trial_scenario_keeps_the_map_obstacles_whatever_the_start() -> None:
+    dataset = parse_dataset(_data(), "tiny.yaml")
+    spec = expand_maps(dataset)[0]
+    trials = expand_trials(dataset, (spec,))
+    original = generate_obstacles(spec.scenario)
+    for trial in trials[:3]:
+        scenario = trial_scenario(spec, trial)
+        assert scenario.vehicle.start == trial.start and scenario.vehicle.goal == trial.goal
+        assert scenario.vehicle.max_speed == trial.max_speed
+        assert scenario.autonomy.gaze == "fullrange"
+        state = generate_obstacles(scenario)
+        np.testing.assert_array_equal(state.positions, original.positions)
+        np.testing.assert_array_equal(state.velocities, original.velocities)
+    assert frozen_obstacles(spec.scenario).obstacles.random is None
+
+
+@pytest.mark.parametrize(
+    ("changes", "expected"),
+    [
+        ({"colour": "red"}, "bad.yaml: colour: unknown key"),
+        ({"grid": {"obstacles.random.cont": [1]}}, "bad.yaml: grid: obstacles.random.cont"),
+        ({"grid": {"obstacles.random.count": [-1]}}, "obstacles.random.count: expected an integer"),
+        ({"grid": {"obstacles.random.speed": []}}, "bad.yaml: grid.obstacles.random.speed"),
+        (
+            {"grid": {"obstacles.random.speed": {"uniform": [6, 2]}}},
+            "bad.yaml: grid.obstacles.random.speed.uniform: expected [low, high]",
+        ),
+        ({"seeds": 0}, "bad.yaml: seeds: expected an integer >= 1, got 0"),
+        ({"trials": {"per_map": "all"}}, "bad.yaml: trials.per_map"),
+        ({"trials": {"start_goal": "grid4x4"}}, "bad.yaml: trials.start_goal"),
+        ({"trials": {"speed": [2.0]}}, "bad.yaml: trials.speed: unknown key"),
+        (
+            {"combinations": [{"planner": "rrt", "gaze": "owl"}]},
+            "bad.yaml: combinations[0].planner",
+        ),
+        ({"base": {"vehicle": {"max_speed": 0}}}, "bad.yaml: base: vehicle.max_speed"),
+    ],
+)
+def test_bad_dataset_gives_one_line_error_naming_file_and_key(changes: dict, expected: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_dataset(_data(**changes), "bad.yaml")
+    message = str(info.value)
+    assert expected in message
+    assert "\n" not in message
+
+
+def test_unreadable_and_invalid_files(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"missing\.yaml: cannot read"):
+        load_dataset(tmp_path / "missing.yaml")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("grid: [1, 2\n")
+    with pytest.raises(ConfigError, match=r"broken\.yaml: not valid YAML"):
+        load_dataset(broken)
+    good = tmp_path / "good.yaml"
+    good.write_text(yaml.safe_dump(_data(name=None) | {"name": "good"}))
+    assert load_dataset(good).name == "good"
