@@ -1,0 +1,18 @@
+"""Flat-array layouts shared by the jitted controller stages (setpoint and controller memory)."""
+
+# Setpoint array (local NED, NaN = not set): position, velocity, acceleration, yaw, yaw rate.
+SP_POS, SP_VEL, SP_ACC, SP_YAW, SP_YAWRATE = 0, 3, 6, 9, 10
+SP_SIZE = 11
+
+# Controller memory: integrators, smoothed setpoints and the last outputs (for telemetry).
+C_VEL_INT = 0  # 3, velocity integrator (m/s^2)
+C_RATE_INT = 3  # 3, body-rate integrator (normalised torque)
+C_VEL_SP = 6  # 3, velocity setpoint used last step (slew-rate limited in some modes)
+C_YAW_SP = 9  # yaw setpoint used last step (rate limited)
+C_MOTOR_SP = 10  # 4, motor commands
+C_THR_SP = 14  # 3, thrust setpoint, NED, normalised
+C_RATE_SP = 17  # 3, body-rate setpoint
+C_ATT_SP = 20  # 4, attitude setpoint quaternion
+C_ACC_SP = 24  # 3, acceleration setpoint
+C_YAWRATE_FF = 27  # yaw-rate feed-forward of this step
+CTRL_SIZE = 28

@@ -1,0 +1,147 @@
+"""The PX4-like multicopter controller: offboard setpoints and the jitted control cascade.
+
+`Setpoint` carries SET_POSITION_TARGET_LOCAL_NED semantics (local NED, NaN = not set, per
+component). `controller_step` runs mc_pos_control then mc_att_control / mc_rate_control and
+control allocation once, leaving motor commands in the controller memory; the vehicle calls
+it before every physics step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sitl._attcontrol import attitude_rate_control
+from sitl._ctrl_layout import C_MOTOR_SP, C_VEL_SP, C_YAW_SP, CTRL_SIZE
+from sitl._jit import kernel
+from sitl._poscontrol import position_control
+
+Vec3 = tuple[float, float, float]
+NAN3: Vec3 = (math.nan, math.nan, math.nan)
+
+# POSITION_TARGET_TYPEMASK bits: set = ignore that field (0x200: afx..afz are forces).
+IGNORE_X, IGNORE_Y, IGNORE_Z = 0x1, 0x2, 0x4
+IGNORE_VX, IGNORE_VY, IGNORE_VZ = 0x8, 0x10, 0x20
+IGNORE_AX, IGNORE_AY, IGNORE_AZ = 0x40, 0x80, 0x100
+FORCE_SET, IGNORE_YAW, IGNORE_YAW_RATE = 0x200, 0x400, 0x800
+
+# The masks MAVSDK's Offboard plugin sends.
+MASK_VELOCITY = 0x09C7
+MASK_POSITION = 0x09F8
+MASK_POSITION_VELOCITY = 0x09C0
+MASK_POSITION_VELOCITY_ACCELERATION = 0x0800
+MASK_ACCELERATION = 0x0C3F
+MASK_BODY_VELOCITY_YAW_RATE = 0x05C7
+
+
+def _vec3(v: Vec3, name: str) -> Vec3:
+    if len(v) != 3:
+        raise ValueError(f"setpoint {name} must have 3 components, got {v!r}")
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """An offboard trajectory setpoint in local NED; NaN marks a component as not set.
+
+    Position set: position control, velocity and acceleration are feed-forward. Only
+    velocity: velocity control. Only acceleration: acceleration control. The horizontal and
+    vertical axes choose independently (e.g. horizontal velocity at a fixed altitude).
+    """
+
+    position: Vec3 = NAN3
+    velocity: Vec3 = NAN3
+    acceleration: Vec3 = NAN3
+    yaw: float = math.nan
+    yaw_rate: float = math.nan
+
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity", "acceleration"):
+            object.__setattr__(self, name, _vec3(getattr(self, name), name))
+        object.__setattr__(self, "yaw", float(self.yaw))
+        object.__setattr__(self, "yaw_rate", float(self.yaw_rate))
+        values = (*self.position, *self.velocity, *self.acceleration, self.yaw, self.yaw_rate)
+        if any(math.isinf(v) for v in values):
+            raise ValueError(f"setpoint components must be finite or NaN, got {values!r}")
+
+    @classmethod
+    def from_type_mask(
+        cls,
+        type_mask: int,
+        x: float,
+        y: float,
+        z: float,
+        vx: float,
+        vy: float,
+        vz: float,
+        afx: float,
+        afy: float,
+        afz: float,
+        yaw: float,
+        yaw_rate: float,
+    ) -> Setpoint:
+        """Decode SET_POSITION_TARGET_LOCAL_NED fields; ignored fields become NaN.
+
+        PX4 does not support force setpoints: with FORCE_SET the afx..afz fields are dropped.
+        """
+
+        def pick(bit: int, value: float) -> float:
+            return math.nan if type_mask & bit else float(value)
+
+        force = bool(type_mask & FORCE_SET)
+        return cls(
+            position=(pick(IGNORE_X, x), pick(IGNORE_Y, y), pick(IGNORE_Z, z)),
+            velocity=(pick(IGNORE_VX, vx), pick(IGNORE_VY, vy), pick(IGNORE_VZ, vz)),
+            acceleration=NAN3
+            if force
+            else (pick(IGNORE_AX, afx), pick(IGNORE_AY, afy), pick(IGNORE_AZ, afz)),
+            yaw=pick(IGNORE_YAW, yaw),
+            yaw_rate=pick(IGNORE_YAW_RATE, yaw_rate),
+        )
+
+    @property
+    def has_position(self) -> bool:
+        """Every position component is set (a full position hold target)."""
+        return all(math.isfinite(v) for v in self.position)
+
+    def as_array(self) -> np.ndarray:
+        """The flat float64 array the jitted controller reads."""
+        return np.array(
+            (*self.position, *self.velocity, *self.acceleration, self.yaw, self.yaw_rate),
+            dtype=np.float64,
+        )
+
+
+def hold(position: Vec3, yaw: float = math.nan) -> Setpoint:
+    """Hold `position` (local NED) and `yaw` (NaN: keep the current heading target)."""
+    return Setpoint(position=position, yaw=yaw)
+
+
+def controller_memory() -> np.ndarray:
+    """Fresh controller memory: integrators zero, smoothed setpoints unset."""
+    c = np.zeros(CTRL_SIZE)
+    reset_memory(c)
+    return c
+
+
+@kernel
+def reset_memory(c: np.ndarray) -> None:
+    """Clear integrators and outputs; the smoothed setpoints restart from the vehicle state."""
+    c[:] = 0.0
+    for i in range(3):
+        c[C_VEL_SP + i] = math.nan
+    c[C_YAW_SP] = math.nan
+
+
+@kernel
+def controller_step(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray, dt: float):
+    """One pass of the whole cascade: setpoint `sp` -> motor commands in `c`."""
+    position_control(x, c, sp, mc, dt)
+    attitude_rate_control(x, c, sp, mc, dt)
+
+
+def motor_commands(c: np.ndarray) -> np.ndarray:
+    """A view of the four motor commands in the controller memory."""
+    return c[C_MOTOR_SP : C_MOTOR_SP + 4]
