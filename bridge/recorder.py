@@ -1,0 +1,366 @@
+"""The flight recorder: Zenoh keys, raw MAVLink and the scenario into one MCAP file.
+
+Producers (Zenoh callbacks, the MAVLink link, the flight loop) only append to a bounded
+in-memory queue; one background thread encodes, derives the Foxglove visuals and writes. A
+full queue drops the newest item and counts it per channel (never blocking the flight); the
+counts are printed by `close()` and stored in the file's `swerve.recorder` metadata.
+
+Log time is simulation time (ns); publish time is wall time (ns). The file is chunked with
+the index at the end, and every completed chunk is flushed to the OS at once, and at least
+every `flush_interval` seconds, so a SIGKILLed recording keeps everything up to its last
+complete chunk (`swerve analyze --recover` rewrites such a file with a fresh index).
+"""
+
+from __future__ import annotations
+
+import collections
+import json
+import logging
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, BinaryIO
+
+from mcap.writer import CompressionType, Writer
+
+from bridge.channels import (
+    FORMAT_VERSION,
+    MAVLINK_TOPIC,
+    METADATA_NAME,
+    RECORDER_METADATA_NAME,
+    RESULT_METADATA_NAME,
+    SCENARIO_TOPIC,
+    ChannelSpec,
+    Sink,
+    mavlink_channel,
+    scenario_channel,
+    zenoh_channel,
+)
+from bridge.errors import SwerveError
+from bridge.foxglove import VisualDeriver, visual_channel
+from bridge.schemas.registry import TOPICS, split_key, stamp_ns
+
+log = logging.getLogger("swerve.recorder")
+
+_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": None}
+
+
+def swerve_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("swerve")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+@dataclass(frozen=True)
+class RecordingInfo:
+    """Who made the flight: written as the file's `swerve` metadata record."""
+
+    vehicle: str = "v0"
+    seed: int | None = None
+    planner: str | None = None
+    gaze: str | None = None
+    command_line: str = field(default_factory=lambda: " ".join(sys.argv))
+    extra: tuple[tuple[str, str], ...] = ()
+
+    def metadata(self) -> dict[str, str]:
+        record = {
+            "swerve_version": swerve_version(),
+            "format_version": str(FORMAT_VERSION),
+            "vehicle": self.vehicle,
+            "command_line": self.command_line,
+            "seed": "" if self.seed is None else str(self.seed),
+            "planner": self.planner or "",
+            "gaze": self.gaze or "",
+            "mcap_time": "log_time = simulation time ns; publish_time = wall time ns",
+        }
+        record.update(self.extra)
+        return record
+
+
+@dataclass(frozen=True)
+class RecorderStats:
+    messages: int
+    bytes: int
+    dropped: dict[str, int]
+
+    @property
+    def dropped_total(self) -> int:
+        return sum(self.dropped.values())
+
+    def summary(self) -> str:
+        text = f"{self.messages} messages, {self.bytes / 1e6:.2f} MB"
+        if self.dropped:
+            lost = ", ".join(f"{topic}: {n}" for topic, n in sorted(self.dropped.items()))
+            text += f"; DROPPED {self.dropped_total} ({lost})"
+        return text
+
+
+class McapSink:
+    """An MCAP file: chunked (zstd), message index per chunk, summary index at the end."""
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        chunk_size: int = 256 * 1024,
+        compression: str = "zstd",
+        profile: str = "",
+    ) -> None:
+        self.path = Path(path)
+        try:
+            self._file: BinaryIO = open(self.path, "wb")  # noqa: SIM115 (closed in close())
+        except OSError as exc:
+            raise SwerveError(f"{self.path}: cannot write flight log: {exc.strerror}") from None
+        if compression not in _COMPRESSION:
+            raise SwerveError(
+                f"recorder: compression: expected zstd, lz4 or none, got {compression!r}"
+            )
+        self._writer = Writer(
+            self._file,
+            chunk_size=chunk_size,
+            compression=_COMPRESSION[compression] or CompressionType.NONE,
+        )
+        self._writer.start(profile=profile, library=f"swerve {swerve_version()}")
+        self._schemas: dict[tuple[str, str, bytes], int] = {}
+        self._written_at = 0
+
+    def add_channel(self, spec: ChannelSpec) -> int:
+        schema_id = 0
+        if spec.schema_encoding:
+            key = (spec.schema_name, spec.schema_encoding, spec.schema_data)
+            if key not in self._schemas:
+                self._schemas[key] = self._writer.register_schema(*key)
+            schema_id = self._schemas[key]
+        return self._writer.register_channel(
+            topic=spec.topic,
+            message_encoding=spec.message_encoding,
+            schema_id=schema_id,
+            metadata=dict(spec.metadata),
+        )
+
+    def write(self, channel: int, data: bytes, log_time: int, publish_time: int) -> None:
+        self._writer.add_message(channel, log_time, data, publish_time)
+
+    def write_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._writer.add_metadata(name, data)
+
+    def flush(self) -> None:
+        """Close the chunk in progress and hand it to the OS (survives a SIGKILL)."""
+        self._writer.flush()
+
+    def close(self) -> None:
+        self._writer.finish()
+        self._file.close()
+
+
+# Queue items: (kind, key, payload, log_time_ns or None, publish_time_ns)
+_ZENOH, _MAVLINK, _MESSAGE, _SCENARIO, _METADATA = range(5)
+
+
+class Recorder:
+    """Records one vehicle's flight into `sinks` (an MCAP file, a live view, or both).
+
+    Thread-safe producers: `record_payload` (raw Zenoh key + bytes), `record` (a typed
+    message), `record_mavlink` (one raw MAVLink 2 frame), `record_scenario`. Use as a context
+    manager, or call `close()`.
+    """
+
+    def __init__(
+        self,
+        sinks: Iterable[Sink],
+        info: RecordingInfo | None = None,
+        *,
+        queue_size: int = 200_000,
+        flush_interval: float = 1.0,
+        visuals: bool = True,
+        mavlink_dialect: str = "common",
+    ) -> None:
+        self.info = info or RecordingInfo()
+        self._sinks = list(sinks)
+        self._queue: collections.deque[tuple[int, str, Any, int | None, int]] = collections.deque()
+        self._queue_size = queue_size
+        self._wake = threading.Event()
+        self._stopping = False
+        self._flush_interval = flush_interval
+        self._dialect = mavlink_dialect
+        self._channels: dict[str, list[int | None]] = {}
+        self._dropped: collections.Counter[str] = collections.Counter()
+        self._messages = 0
+        self._bytes = 0
+        self._last_log_time = 0
+        self._subscriptions: list[Any] = []
+        self._deriver = VisualDeriver() if visuals else None
+        self._error: BaseException | None = None
+        self._enqueue(_METADATA, METADATA_NAME, self.info.metadata(), 0)
+        self._thread = threading.Thread(target=self._run, name="swerve-recorder", daemon=True)
+        self._thread.start()
+
+    @classmethod
+    def to_file(
+        cls, path: str | Path, info: RecordingInfo | None = None, **kwargs: Any
+    ) -> Recorder:
+        sink_keys = ("chunk_size", "compression")
+        sink_args = {k: kwargs.pop(k) for k in sink_keys if k in kwargs}
+        return cls([McapSink(path, **sink_args)], info, **kwargs)
+
+    # -- producers (any thread) --------------------------------------------------------
+
+    def _enqueue(self, kind: int, key: str, payload: Any, log_time: int | None) -> None:
+        if len(self._queue) >= self._queue_size or self._stopping:
+            self._dropped[key] += 1
+            return
+        self._queue.append((kind, key, payload, log_time, time.time_ns()))
+        if len(self._queue) == 1:
+            self._wake.set()
+
+    def record_payload(self, key: str, payload: bytes, log_time_ns: int | None = None) -> None:
+        """A Zenoh payload as received; without a stamp its JSON `stamp`/`timestamp` is used."""
+        self._enqueue(_ZENOH, key, payload, log_time_ns)
+
+    def record(self, suffix: str, message: Any, log_time_ns: int | None = None) -> None:
+        """A typed message for `swerve/<vehicle>/<suffix>` (encoded on the recorder thread)."""
+        key = f"swerve/{self.info.vehicle}/{suffix}"
+        self._enqueue(
+            _MESSAGE, key, message, stamp_ns(message) if log_time_ns is None else log_time_ns
+        )
+
+    def record_mavlink(self, frame: bytes, log_time_ns: int) -> None:
+        """One raw MAVLink frame (either direction) at simulation time `log_time_ns`."""
+        self._enqueue(_MAVLINK, MAVLINK_TOPIC, bytes(frame), log_time_ns)
+
+    def record_scenario(self, scenario: dict[str, Any], log_time_ns: int = 0) -> None:
+        """The scenario as run (the plain dict of `scenario_to_dict`)."""
+        self._enqueue(_SCENARIO, SCENARIO_TOPIC, scenario, log_time_ns)
+
+    def record_result(self, result: dict[str, Any]) -> None:
+        """What the flying process concluded (outcome, ...), as `swerve.result` metadata."""
+        data = {k: v if isinstance(v, str) else json.dumps(v) for k, v in result.items()}
+        self._enqueue(_METADATA, RESULT_METADATA_NAME, data, None)
+
+    def attach_zenoh(self, session: Any, vehicle: str | None = None) -> None:
+        """Record every key under `swerve/<vehicle>/` on this session."""
+        from bridge.zenoh import subscribe_raw
+
+        namespace = f"swerve/{vehicle or self.info.vehicle}/**"
+        self._subscriptions.append(subscribe_raw(session, namespace, self.record_payload))
+
+    # -- writer thread -----------------------------------------------------------------
+
+    def _channel(self, spec_for: Callable[[], ChannelSpec], topic: str) -> list[int | None]:
+        ids = self._channels.get(topic)
+        if ids is None:
+            spec = spec_for()
+            ids = self._channels[topic] = [sink.add_channel(spec) for sink in self._sinks]
+        return ids
+
+    def _write(
+        self, topic: str, spec_for: Callable[[], ChannelSpec], data: bytes, t: int, wall: int
+    ) -> None:
+        for sink, channel in zip(self._sinks, self._channel(spec_for, topic), strict=True):
+            if channel is not None:
+                sink.write(channel, data, t, wall)
+        self._messages += 1
+        self._bytes += len(data)
+
+    def _handle(self, kind: int, key: str, payload: Any, log_time: int | None, wall: int) -> None:
+        if kind == _METADATA:
+            for sink in self._sinks:
+                sink.write_metadata(key, payload)
+            return
+        if kind == _SCENARIO:
+            data = json.dumps(payload, separators=(",", ":")).encode()
+            t = log_time or 0
+            self._write(key, scenario_channel, data, t, wall)
+            if self._deriver is not None:
+                self._write_visuals(self._deriver.on_scenario(payload, t), t, wall)
+            return
+        if kind == _MAVLINK:
+            self._write(key, lambda: mavlink_channel(self._dialect), payload, log_time or 0, wall)
+            return
+        data = payload.to_json() if kind == _MESSAGE else payload
+        t = log_time if log_time is not None else self._payload_stamp(data)
+        self._last_log_time = t
+        self._write(key, lambda: zenoh_channel(key), data, t, wall)
+        if self._deriver is not None:
+            _vehicle, suffix = split_key(key)
+            self._write_visuals(self._deriver.on_message(suffix, data, t), t, wall)
+
+    def _payload_stamp(self, data: bytes) -> int:
+        try:
+            body = json.loads(data)
+            if "timestamp" in body:
+                return int(body["timestamp"]) * 1000
+            return round(float(body["stamp"]) * 1e9)
+        except (ValueError, KeyError, TypeError):
+            return self._last_log_time
+
+    def _write_visuals(self, visuals: list[tuple[str, bytes]], t: int, wall: int) -> None:
+        for topic, data in visuals:
+            self._write(topic, lambda topic=topic: visual_channel(topic), data, t, wall)
+
+    def _declare_design_channels(self) -> None:
+        """Every DESIGN.md channel exists from the start, even if nothing is ever sent on it."""
+        for suffix in TOPICS:
+            key = f"swerve/{self.info.vehicle}/{suffix}"
+            self._channel(lambda key=key: zenoh_channel(key), key)
+        self._channel(lambda: mavlink_channel(self._dialect), MAVLINK_TOPIC)
+        self._channel(scenario_channel, SCENARIO_TOPIC)
+
+    def _run(self) -> None:
+        next_flush = time.monotonic() + self._flush_interval
+        try:
+            self._declare_design_channels()
+            while True:
+                while self._queue:
+                    self._handle(*self._queue.popleft())
+                now = time.monotonic()
+                if now >= next_flush:
+                    for sink in self._sinks:
+                        sink.flush()
+                    next_flush = now + self._flush_interval
+                if self._stopping and not self._queue:
+                    return
+                self._wake.wait(0.02)
+                self._wake.clear()
+        except BaseException as exc:  # surfaced by close(); the flight must not die here
+            self._error = exc
+            log.error("recorder stopped: %r", exc)
+
+    # -- life cycle --------------------------------------------------------------------
+
+    def stats(self) -> RecorderStats:
+        return RecorderStats(self._messages, self._bytes, dict(self._dropped))
+
+    def close(self) -> RecorderStats:
+        """Stop subscriptions, drain the queue, write the summary; returns what was written."""
+        for subscription in self._subscriptions:
+            subscription.undeclare()
+        self._subscriptions.clear()
+        self._stopping = True
+        self._wake.set()
+        self._thread.join()
+        stats = self.stats()
+        if self._error is None:
+            record = {"messages": str(stats.messages), "bytes": str(stats.bytes)}
+            record["dropped"] = json.dumps(stats.dropped)
+            for sink in self._sinks:
+                sink.write_metadata(RECORDER_METADATA_NAME, record)
+        for sink in self._sinks:
+            sink.close()
+        if stats.dropped:
+            log.warning("recorder: %s", stats.summary())
+        if self._error is not None:
+            raise SwerveError(f"recorder: write failed: {self._error!r}")
+        return stats
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
