@@ -1,0 +1,256 @@
+"""Setpoints of the autonomous modes (PX4's navigator): takeoff, hold, land, RTL, mission.
+
+Each mode is a small state machine stepped with simulation time; it returns the Setpoint the
+controller should track (None: idle on the ground) and whether it has finished. Position-only
+setpoints are smoothed by the controller at MPC_XY_CRUISE / MPC_ACC_HOR, as PX4's goto is.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl.autopilot.geo import Home
+from sitl.autopilot.mission import MissionItem
+from sitl.autopilot.params import AutopilotParams
+from sitl.control import Setpoint
+
+Vec3 = tuple[float, float, float]
+NAN = math.nan
+ALT_ACCEPT = 0.3  # m, vertical acceptance for takeoff and RTL legs (PX4: NAV_MC_ALT_RAD)
+
+
+@dataclass(frozen=True)
+class NavInput:
+    """What a mode sees at one control tick."""
+
+    now: float
+    position: Vec3
+    yaw: float
+    landed: bool
+    can_climb: bool  # armed and spooled up
+    params: AutopilotParams
+
+
+@dataclass(frozen=True)
+class NavOutput:
+    setpoint: Setpoint | None
+    done: bool = False
+
+
+def _hold(p: Vec3, yaw: float) -> Setpoint:
+    return Setpoint(position=p, yaw=yaw)
+
+
+class Takeoff:
+    """Climb at MPC_TKO_SPEED from the ground to `altitude` above home, then done."""
+
+    def __init__(self, start: Vec3, yaw: float, altitude: float) -> None:
+        self.start, self.yaw = start, yaw
+        self.target_z = -altitude
+        self.z_sp = min(start[2], 0.0)
+
+    @property
+    def target(self) -> Vec3:
+        return (self.start[0], self.start[1], self.target_z)
+
+    def step(self, i: NavInput, dt: float) -> NavOutput:
+        if not i.can_climb:
+            return NavOutput(None)
+        speed = i.params.MPC_TKO_SPEED
+        if self.z_sp > self.target_z:
+            self.z_sp = max(self.z_sp - speed * dt, self.target_z)
+        climbing = self.z_sp > self.target_z
+        sp = Setpoint(
+            position=(self.start[0], self.start[1], self.z_sp),
+            velocity=(NAN, NAN, -speed if climbing else 0.0),
+            yaw=self.yaw,
+        )
+        done = not climbing and abs(i.position[2] - self.target_z) < ALT_ACCEPT
+        return NavOutput(sp, done)
+
+
+class Loiter:
+    """Hold the position and heading captured on entry; idle while landed."""
+
+    def __init__(self, position: Vec3, yaw: float) -> None:
+        self.position, self.yaw = position, yaw
+
+    def step(self, i: NavInput, dt: float) -> NavOutput:
+        if i.landed:
+            return NavOutput(None)
+        return NavOutput(_hold(self.position, self.yaw))
+
+
+class Land:
+    """Descend at MPC_LAND_SPEED over the entry point; done once landed."""
+
+    def __init__(self, position: Vec3, yaw: float) -> None:
+        self.xy, self.yaw = (position[0], position[1]), yaw
+
+    def step(self, i: NavInput, dt: float) -> NavOutput:
+        if i.landed:
+            return NavOutput(None, done=True)
+        return NavOutput(
+            Setpoint(
+                position=(self.xy[0], self.xy[1], NAN),
+                velocity=(NAN, NAN, i.params.MPC_LAND_SPEED),
+                yaw=self.yaw,
+            )
+        )
+
+
+class RtlPhase(Enum):
+    CLIMB = "climb"
+    RETURN = "return"
+    DESCEND = "descend"
+    LOITER = "loiter"
+    LAND = "land"
+
+
+class ReturnToLaunch:
+    """PX4's RTL: climb to RTL_RETURN_ALT, fly home, descend to RTL_DESCEND_ALT, wait
+    RTL_LAND_DELAY, land. Home is the local origin."""
+
+    def __init__(self, position: Vec3, yaw: float, params: AutopilotParams) -> None:
+        self.entry, self.yaw = position, yaw
+        self.return_z = min(position[2], -params.RTL_RETURN_ALT)
+        self.descend_z = max(self.return_z, -params.RTL_DESCEND_ALT)
+        self.phase = RtlPhase.CLIMB
+        self.phase_since = 0.0
+        self.land = Land((0.0, 0.0, 0.0), yaw)
+
+    def step(self, i: NavInput, dt: float) -> NavOutput:
+        if i.landed and self.phase != RtlPhase.LAND:
+            return NavOutput(None, done=True)
+        p = i.position
+        if self.phase == RtlPhase.CLIMB:
+            target = (self.entry[0], self.entry[1], self.return_z)
+            if abs(p[2] - self.return_z) < ALT_ACCEPT:
+                self._next(RtlPhase.RETURN, i.now)
+        elif self.phase == RtlPhase.RETURN:
+            target = (0.0, 0.0, self.return_z)
+            if math.hypot(p[0], p[1]) < i.params.NAV_ACC_RAD:
+                self._next(RtlPhase.DESCEND, i.now)
+        elif self.phase == RtlPhase.DESCEND:
+            target = (0.0, 0.0, self.descend_z)
+            if abs(p[2] - self.descend_z) < ALT_ACCEPT:
+                self._next(RtlPhase.LOITER, i.now)
+        elif self.phase == RtlPhase.LOITER:
+            target = (0.0, 0.0, self.descend_z)
+            delay = i.params.RTL_LAND_DELAY
+            if delay >= 0.0 and i.now - self.phase_since >= delay:
+                self._next(RtlPhase.LAND, i.now)
+        else:
+            return self.land.step(i, dt)
+        return NavOutput(_hold(target, self.yaw))
+
+    def _next(self, phase: RtlPhase, now: float) -> None:
+        self.phase, self.phase_since = phase, now
+
+
+def item_position(item: MissionItem, home: Home, fallback: Vec3) -> Vec3:
+    """Local NED of a mission item (global, relative-altitude or local frames)."""
+    f = item.frame
+    if f in (mavlink.MAV_FRAME_LOCAL_NED,):
+        return (item.x / 1e4, item.y / 1e4, item.z)
+    if f in (
+        mavlink.MAV_FRAME_GLOBAL,
+        mavlink.MAV_FRAME_GLOBAL_INT,
+        mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+        mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+    ):
+        if item.x == 0 and item.y == 0:
+            north, east = fallback[0], fallback[1]
+        else:
+            north, east, _ = home.to_local(item.x / 1e7, item.y / 1e7, home.alt)
+        absolute = f in (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
+        down = home.alt - item.z if absolute else -item.z
+        return (north, east, down)
+    return fallback
+
+
+class Mission:
+    """Fly the uploaded mission from `seq`: takeoff, waypoints, loiter time, land, RTL."""
+
+    def __init__(self, items: tuple[MissionItem, ...], seq: int, home: Home) -> None:
+        self.items, self.seq, self.home = items, seq, home
+        self.leg: Any = None
+        self.leg_since = 0.0
+        self.reached: list[int] = []  # seqs reached since last polled
+        self.wants_rtl = False
+
+    @property
+    def finished(self) -> bool:
+        return self.seq >= len(self.items)
+
+    def step(self, i: NavInput, dt: float) -> NavOutput:
+        while not self.finished:
+            item = self.items[self.seq]
+            if item.command not in _NAV_COMMANDS:
+                self._advance(i)  # DO_* items: nothing to fly
+                continue
+            if item.command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+                self.wants_rtl = True
+                self._advance(i)
+                return NavOutput(_hold(i.position, i.yaw), done=True)
+            out = self._fly(item, i, dt)
+            if out is not None:
+                return out
+        return NavOutput(_hold(i.position, i.yaw) if not i.landed else None, done=True)
+
+    def _fly(self, item: MissionItem, i: NavInput, dt: float) -> NavOutput | None:
+        target = item_position(item, self.home, i.position)
+        if self.leg is None:
+            self.leg_since = i.now
+            if item.command == mavlink.MAV_CMD_NAV_TAKEOFF or i.landed:
+                alt = max(-target[2], i.params.MIS_TAKEOFF_ALT)
+                self.leg = Takeoff(i.position, i.yaw, alt)
+            elif item.command == mavlink.MAV_CMD_NAV_LAND:
+                self.leg = Land((target[0], target[1], i.position[2]), i.yaw)
+            else:
+                self.leg = target
+        if isinstance(self.leg, (Takeoff, Land)):
+            out = self.leg.step(i, dt)
+            if out.done:
+                was_takeoff = isinstance(self.leg, Takeoff)
+                self.leg = None
+                if not was_takeoff or item.command == mavlink.MAV_CMD_NAV_TAKEOFF:
+                    self._advance(i)
+                return None if was_takeoff else out
+            return out
+        p = i.position
+        horiz = math.hypot(p[0] - target[0], p[1] - target[1])
+        yaw = item.param4 if math.isfinite(item.param4) and item.param4 != 0.0 else i.yaw
+        if horiz < i.params.NAV_ACC_RAD and abs(p[2] - target[2]) < 0.8:
+            hold_s = item.param1 if item.command == mavlink.MAV_CMD_NAV_LOITER_TIME else 0.0
+            if item.command == mavlink.MAV_CMD_NAV_LOITER_UNLIM:
+                return NavOutput(_hold(target, yaw))
+            if i.now - self.leg_since >= hold_s:
+                self._advance(i)
+                return None
+        return NavOutput(_hold(target, yaw))
+
+    def _advance(self, i: NavInput) -> None:
+        self.reached.append(self.seq)
+        self.seq += 1
+        self.leg = None
+        self.leg_since = i.now
+
+
+_NAV_COMMANDS = frozenset(
+    {
+        mavlink.MAV_CMD_NAV_WAYPOINT,
+        mavlink.MAV_CMD_NAV_TAKEOFF,
+        mavlink.MAV_CMD_NAV_LAND,
+        mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+        mavlink.MAV_CMD_NAV_LOITER_UNLIM,
+        mavlink.MAV_CMD_NAV_LOITER_TIME,
+    }
+)

@@ -1,0 +1,113 @@
+"""Message streams per link at PX4's rates, with SET_MESSAGE_INTERVAL.
+
+Each stream keeps an accumulating deadline (next += interval), so a coarse scheduler tick
+never loses rate the way ``now - last >= period`` does; a stream that fell more than one
+interval behind skips ahead instead of bursting.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sitl.autopilot.telemetry import BUILDERS, MESSAGE_IDS
+
+# PX4's onboard (API) link, Hz (observed on PX4 SITL, see PX4-ON-THE-WIRE.md).
+API_RATES: dict[str, float] = {
+    "HEARTBEAT": 1.0,
+    "ATTITUDE": 100.0,
+    "ATTITUDE_QUATERNION": 50.0,
+    "HIGHRES_IMU": 50.0,
+    "GLOBAL_POSITION_INT": 50.0,
+    "LOCAL_POSITION_NED": 30.0,
+    "ODOMETRY": 30.0,
+    "ALTITUDE": 10.0,
+    "POSITION_TARGET_LOCAL_NED": 10.0,
+    "VFR_HUD": 10.0,
+    "GPS_RAW_INT": 8.0,
+    "EXTENDED_SYS_STATE": 5.0,
+    "SYS_STATUS": 5.0,
+    "ESTIMATOR_STATUS": 1.0,
+    "MISSION_CURRENT": 1.0,
+    "SCALED_PRESSURE": 1.0,
+    "SYSTEM_TIME": 1.0,
+    "BATTERY_STATUS": 0.5,
+    "HOME_POSITION": 0.5,
+}
+# PX4's "normal" mode, used on the GCS link.
+GCS_RATES: dict[str, float] = {
+    "HEARTBEAT": 1.0,
+    "ATTITUDE": 15.0,
+    "GLOBAL_POSITION_INT": 5.0,
+    "VFR_HUD": 4.0,
+    "LOCAL_POSITION_NED": 1.0,
+    "GPS_RAW_INT": 1.0,
+    "SYS_STATUS": 1.0,
+    "EXTENDED_SYS_STATE": 1.0,
+    "ALTITUDE": 1.0,
+    "POSITION_TARGET_LOCAL_NED": 1.0,
+    "SYSTEM_TIME": 1.0,
+    "MISSION_CURRENT": 1.0,
+    "BATTERY_STATUS": 0.5,
+    "HOME_POSITION": 0.5,
+    "ESTIMATOR_STATUS": 0.5,
+}
+
+
+@dataclass
+class _Stream:
+    name: str
+    default_interval_us: int
+    interval_us: int  # <= 0: off
+    next_us: int
+
+
+class StreamSchedule:
+    """The streams of one link and when each is next due (simulation microseconds)."""
+
+    def __init__(self, rates: dict[str, float], start_us: int = 0) -> None:
+        self._streams: dict[str, _Stream] = {}
+        for name in BUILDERS:
+            rate = rates.get(name, 0.0)
+            interval = round(1e6 / rate) if rate > 0 else 0
+            self._streams[name] = _Stream(name, interval, interval, start_us)
+
+    def interval_us(self, name: str) -> int:
+        return self._streams[name].interval_us
+
+    def set_interval(self, msg_id: int, interval_us: float, now_us: int) -> bool:
+        """SET_MESSAGE_INTERVAL semantics: -1 off, 0 default, else microseconds.
+
+        False for a message this autopilot cannot stream, and for HEARTBEAT (as PX4).
+        """
+        name = next((n for n, i in MESSAGE_IDS.items() if i == msg_id), None)
+        if name is None or name == "HEARTBEAT" or interval_us != interval_us:
+            return False
+        stream = self._streams[name]
+        if interval_us < 0:
+            stream.interval_us = 0
+        elif interval_us == 0:
+            stream.interval_us = stream.default_interval_us
+        else:
+            stream.interval_us = max(int(interval_us), 1000)  # 1 kHz at most
+        stream.next_us = now_us
+        return True
+
+    def due(self, now_us: int) -> list[str]:
+        """Names of the streams due at `now_us`, advancing their deadlines."""
+        out = []
+        for stream in self._streams.values():
+            interval = stream.interval_us
+            if interval > 0 and stream.next_us <= now_us:
+                out.append(stream.name)
+                stream.next_us += interval
+                if stream.next_us <= now_us:  # fell behind by more than a period
+                    stream.next_us = now_us + interval
+        return out
+
+    def next_due_us(self) -> int | None:
+        times = [s.next_us for s in self._streams.values() if s.interval_us > 0]
+        return min(times) if times else None
+
+    def reset(self, now_us: int) -> None:
+        for stream in self._streams.values():
+            stream.next_us = now_us

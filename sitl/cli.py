@@ -1,0 +1,101 @@
+"""``swerve sitl``: the simulator and PX4-compatible autopilot as a process."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+
+def add_parsers(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "sitl",
+        help="run the simulated world and a PX4-compatible MAVLink autopilot",
+        description="Simulate one multirotor in a scenario's world behind a PX4-compatible "
+        "MAVLink autopilot (API link 14580+I -> 14540+I, GCS link 18570+I -> 14550).",
+    )
+    p.add_argument("scenario", nargs="?", help="scenario YAML (default: the built-in map)")
+    p.add_argument("--instance", "-i", type=int, default=0, help="instance I: ports +I, sysid 1+I")
+    p.add_argument("--speed", type=float, default=1.0, help="simulation speed factor (real time 1)")
+    p.add_argument("--lockstep", action="store_true", help="advance only on autonomy steps")
+    p.add_argument(
+        "--lockstep-timeout",
+        type=float,
+        default=2.0,
+        help="wall seconds without a lockstep token before advancing at real time",
+    )
+    p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    p.add_argument("--signing-key", default=None, help="MAVLink 2 signing key (hex or passphrase)")
+    p.add_argument("--bind", default="127.0.0.1", help="address to bind (default loopback)")
+    p.add_argument("--gcs-port", type=int, default=14550, help="GCS link target port")
+    p.add_argument("--home", default=None, help="home position LAT,LON,ALT (deg, deg, m AMSL)")
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set an autopilot parameter at boot (repeatable)",
+    )
+    p.set_defaults(func=run_sitl)
+
+
+def _parse_params(items: list[str]) -> dict[str, float]:
+    from bridge.errors import SwerveError
+
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise SwerveError(f"--param: expected NAME=NUMBER, got {item!r}") from None
+        if not sep or not name.strip():
+            raise SwerveError(f"--param: expected NAME=NUMBER, got {item!r}")
+    return out
+
+
+def run_sitl(args: argparse.Namespace) -> int:
+    import dataclasses
+    import signal
+
+    from bridge.errors import SwerveError
+    from sitl.autopilot.geo import Home, parse_home
+    from sitl.endpoint import signing_secret
+    from sitl.node import NodeConfig, SitlNode
+    from sitl.scenario import default_scenario, load_scenario
+
+    if not args.speed > 0 or args.speed > 1000:
+        raise SwerveError(f"--speed: expected a factor in (0, 1000], got {args.speed}")
+    if not args.lockstep_timeout > 0:
+        raise SwerveError(f"--lockstep-timeout: expected > 0, got {args.lockstep_timeout}")
+    if not 0 < args.gcs_port < 65536:
+        raise SwerveError(f"--gcs-port: expected 1..65535, got {args.gcs_port}")
+    scenario = load_scenario(args.scenario) if args.scenario else default_scenario()
+    if args.seed is not None:
+        if args.seed < 0:
+            raise SwerveError(f"--seed: expected >= 0, got {args.seed}")
+        scenario = dataclasses.replace(scenario, seed=args.seed)
+    params = _parse_params(args.param)
+    config = NodeConfig(
+        instance=args.instance,
+        speed=args.speed,
+        lockstep=args.lockstep,
+        lockstep_timeout=args.lockstep_timeout,
+        bind=args.bind,
+        gcs_port=args.gcs_port,
+        signing_key=signing_secret(args.signing_key) if args.signing_key is not None else None,
+        home=parse_home(args.home) if args.home else Home(),
+    )
+    node = SitlNode(scenario, config)
+    try:
+        store = node.autopilot.params
+        for name, value in params.items():
+            if name not in store:
+                raise SwerveError(f"--param: {name}: unknown parameter, got {value:g}")
+            store.set(name, value)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: node.stop())
+        print(node.banner(), flush=True)
+        node.run()
+    finally:
+        node.close()
+    return 0

@@ -1,0 +1,191 @@
+"""UDP MAVLink links of the SITL, laid out as PX4 SITL's.
+
+Instance I binds 127.0.0.1:14580+I and sends to 14540+I (the offboard/API link), and binds
+18570+I and sends to the GCS port (14550). Like PX4, a link answers whoever last sent it a
+valid packet. Sockets are bound without SO_REUSEADDR, so a second process on the same port
+fails loudly instead of silently sharing the traffic.
+
+Every datagram is parsed with pymavlink's MAVLink 2 parser on its own: bytes that do not
+make a valid packet (garbage, truncation, bad CRC, unknown ids, bad or missing signature) are
+dropped and counted, never raised.
+"""
+
+from __future__ import annotations
+
+import errno
+import hashlib
+import socket
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from bridge.errors import SwerveError
+
+API_BIND_BASE, API_REMOTE_BASE = 14580, 14540
+GCS_BIND_BASE, GCS_REMOTE_DEFAULT = 18570, 14550
+# Unsigned messages a signing link still accepts (MAVLink's recommendation: link-local ones).
+UNSIGNED_ALLOWED = frozenset(
+    {mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_RADIO_STATUS}
+)
+_MAX_DATAGRAM = 65535
+
+
+@dataclass(frozen=True)
+class LinkConfig:
+    """One UDP link: where it binds and where it sends until a peer talks to it."""
+
+    name: str
+    bind: tuple[str, int]
+    remote: tuple[str, int]
+
+
+def instance_links(
+    instance: int, bind_host: str = "127.0.0.1", gcs_port: int = GCS_REMOTE_DEFAULT
+) -> tuple[LinkConfig, LinkConfig]:
+    """The API and GCS links of SITL instance `instance`, as PX4 numbers them."""
+    if not 0 <= instance < 1000:
+        raise SwerveError(f"--instance: expected 0..999, got {instance}")
+    remote_host = "127.0.0.1" if bind_host in ("0.0.0.0", "") else bind_host
+    return (
+        LinkConfig(
+            "api", (bind_host, API_BIND_BASE + instance), (remote_host, API_REMOTE_BASE + instance)
+        ),
+        LinkConfig("gcs", (bind_host, GCS_BIND_BASE + instance), (remote_host, gcs_port)),
+    )
+
+
+def signing_secret(key: str) -> bytes:
+    """A 32-byte secret from 64 hex digits, or the SHA-256 of a passphrase (as MAVProxy)."""
+    try:
+        raw = bytes.fromhex(key)
+        if len(raw) == 32:
+            return raw
+    except ValueError:
+        pass
+    if not key:
+        raise SwerveError("--signing-key: expected 64 hex digits or a passphrase, got ''")
+    return hashlib.sha256(key.encode()).digest()
+
+
+@dataclass
+class LinkStats:
+    received: int = 0  # valid packets
+    garbage: int = 0  # datagrams or bytes that were not a valid packet
+    rejected_unsigned: int = 0  # valid packets refused for a missing or bad signature
+    sent: int = 0
+    send_errors: int = 0
+    by_type: dict[str, int] = field(default_factory=dict)
+
+
+class MavlinkLink:
+    """A bound, non-blocking UDP socket with its own MAVLink parser, sequence and signing."""
+
+    def __init__(
+        self, config: LinkConfig, system_id: int, signing_key: bytes | None = None
+    ) -> None:
+        self.config = config
+        self.stats = LinkStats()
+        self.remote = config.remote
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self.sock.bind(config.bind)
+        except OSError as exc:
+            self.sock.close()
+            host, port = config.bind
+            reason = "port in use" if exc.errno == errno.EADDRINUSE else exc.strerror
+            raise SwerveError(
+                f"sitl: {config.name} link: cannot bind {host}:{port}, {reason}"
+            ) from None
+        self.sock.setblocking(False)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=1)
+        self.mav.robust_parsing = True
+        if signing_key is not None:
+            self._setup_signing(signing_key)
+
+    def _setup_signing(self, key: bytes) -> None:
+        signing = self.mav.signing
+        signing.secret_key = key
+        signing.sign_outgoing = True
+        signing.link_id = 0
+        # MAVLink signing timestamps count 10 us since 2015-01-01; start from now so that
+        # peers that remember our last timestamp keep accepting us after a restart.
+        signing.timestamp = int((time.time() - 1420070400) * 100000)
+        signing.allow_unsigned_callback = self._allow_unsigned
+
+    def _allow_unsigned(self, _mav: Any, msg_id: int) -> bool:
+        if msg_id in UNSIGNED_ALLOWED:
+            return True
+        self.stats.rejected_unsigned += 1
+        return False
+
+    @property
+    def system_id(self) -> int:
+        return self.mav.srcSystem
+
+    @system_id.setter
+    def system_id(self, value: int) -> None:
+        self.mav.srcSystem = value
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def receive(self, max_datagrams: int) -> list[Any]:
+        """Up to `max_datagrams` datagrams' worth of valid messages; the rest stays queued."""
+        out: list[Any] = []
+        for _ in range(max_datagrams):
+            try:
+                data, addr = self.sock.recvfrom(_MAX_DATAGRAM)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                self.stats.garbage += 1
+                continue
+            out.extend(self._parse(data, addr))
+        return out
+
+    def _parse(self, data: bytes, addr: tuple[str, int]) -> list[Any]:
+        mav = self.mav
+        try:
+            msgs = mav.parse_buffer(data) or []
+        except Exception:  # pymavlink raises assorted errors on hostile input
+            msgs = [None]
+        # A datagram carries whole packets: drop whatever is left of a truncated one.
+        if mav.buf_len():
+            self.stats.garbage += 1
+        mav.buf = bytearray()
+        mav.buf_index = 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+        good = []
+        for msg in msgs:
+            if msg is None or msg.get_type() in ("BAD_DATA", "UNKNOWN"):
+                if msg is None or not str(getattr(msg, "reason", "")).startswith("Invalid sig"):
+                    self.stats.garbage += 1
+                continue
+            good.append(msg)
+        if good:
+            self.remote = addr
+            self.stats.received += len(good)
+            for msg in good:
+                kind = msg.get_type()
+                self.stats.by_type[kind] = self.stats.by_type.get(kind, 0) + 1
+        return good
+
+    def send(self, msg: Any) -> None:
+        try:
+            buf = msg.pack(self.mav)
+        except Exception as exc:  # a bug in a message builder must not kill the link
+            raise RuntimeError(f"cannot pack {msg.get_type()}: {exc}") from exc
+        self.send_bytes(buf)
+
+    def send_bytes(self, buf: bytes) -> None:
+        try:
+            self.sock.sendto(buf, self.remote)
+            self.stats.sent += 1
+        except OSError:
+            self.stats.send_errors += 1
+
+    def close(self) -> None:
+        self.sock.close()

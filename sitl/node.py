@@ -1,0 +1,218 @@
+"""The SITL process loop: simulation, autopilot and MAVLink links on one clock.
+
+One thread does everything, in simulation-time order: run the commander, advance the
+physics to the next event (a stream deadline or a world step, at most `MAX_CHUNK_US`), send
+the streams that are due, then wait on the sockets until the clock allows the next event.
+Deadlines accumulate (never ``now - last >= period``). Incoming datagrams are read in
+bounded batches so that a flood cannot starve the heartbeat.
+
+Step listeners (`add_step_listener`) are called after every world step with a `StepInfo`
+(simulation time, vehicle state, obstacles, new collisions, the newest scan); `call_soon`
+runs a function on the loop thread between steps (e.g. a reset requested from a Zenoh
+callback).
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import select
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl.autopilot.autopilot import Autopilot
+from sitl.autopilot.geo import Home
+from sitl.autopilot.streams import API_RATES, GCS_RATES
+from sitl.clock import LockstepClock, RealTimeClock
+from sitl.endpoint import MavlinkLink, instance_links
+from sitl.scenario import Scenario
+from sitl.simulation import PHYSICS_US, Simulation, StepInfo
+
+MAX_CHUNK_US = 20_000  # the commander runs at least at 50 Hz of simulation time
+MAX_DATAGRAMS_PER_POLL = 256
+LOCKSTEP_TELEMETRY = ("LOCAL_POSITION_NED", "ATTITUDE", "ODOMETRY")
+StepListener = Callable[[StepInfo], None]
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    instance: int = 0
+    speed: float = 1.0
+    lockstep: bool = False
+    lockstep_timeout: float = 2.0
+    bind: str = "127.0.0.1"
+    gcs_port: int = 14550
+    signing_key: bytes | None = None
+    home: Home = field(default_factory=Home)
+
+
+@dataclass
+class NodeStats:
+    loops: int = 0
+    chunks: int = 0
+    collisions: int = 0
+
+
+class SitlNode:
+    """A running `swerve sitl`: build it, `run()` it, `stop()` it from a signal handler."""
+
+    def __init__(self, scenario: Scenario, config: NodeConfig | None = None) -> None:
+        config = config or NodeConfig()
+        self.config = config
+        self.sim = Simulation(scenario)
+        system_id = 1 + config.instance
+        link_configs = instance_links(config.instance, config.bind, config.gcs_port)
+        self.links: list[MavlinkLink] = []
+        try:
+            for lc in link_configs:
+                self.links.append(MavlinkLink(lc, system_id, config.signing_key))
+        except BaseException:
+            self.close()
+            raise
+        self.autopilot = Autopilot(self.sim.vehicle, config.home, [API_RATES, GCS_RATES], system_id)
+        self.autopilot.on_offboard_setpoint = self._on_setpoint
+        self.clock: RealTimeClock | LockstepClock = self._make_clock()
+        self.stats = NodeStats()
+        self._listeners: list[StepListener] = []
+        self._calls: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
+        self._running = False
+        self._setpoint: Any = None
+
+    def _make_clock(self) -> RealTimeClock | LockstepClock:
+        if self.config.lockstep:
+            period = round(self.sim.scenario.run.dt * 1e6)
+            period = max(PHYSICS_US, period - period % PHYSICS_US)
+            return LockstepClock(period, self.config.lockstep_timeout)
+        return RealTimeClock(self.config.speed)
+
+    # -- public API -----------------------------------------------------------------------
+    def banner(self) -> str:
+        api, gcs = (link.config for link in self.links)
+        mode = "lockstep" if self.config.lockstep else f"speed {self.config.speed:g}x"
+        return (
+            f"swerve sitl: instance {self.config.instance} sysid {self.autopilot.system_id}"
+            f" | API udp {api.bind[0]}:{api.bind[1]} -> {api.remote[0]}:{api.remote[1]}"
+            f" (connect udpin://0.0.0.0:{api.remote[1]})"
+            f" | GCS udp {gcs.bind[0]}:{gcs.bind[1]} -> {gcs.remote[0]}:{gcs.remote[1]}"
+            f" | {mode} | scenario {self.sim.scenario.name}"
+        )
+
+    def add_step_listener(self, listener: StepListener) -> None:
+        self._listeners.append(listener)
+
+    def call_soon(self, fn: Callable[[], None]) -> None:
+        """Run `fn` on the loop thread before the next step (thread-safe)."""
+        self._calls.put(fn)
+
+    def reset(self, scenario: Scenario) -> None:
+        """Start the world, vehicle, autopilot and clock over (call on the loop thread)."""
+        self.sim.reset(scenario)
+        self.autopilot.reset()
+        self.clock = self._make_clock()
+        self._setpoint = None
+
+    def stop(self) -> None:
+        self._running = False
+
+    def close(self) -> None:
+        for link in self.links:
+            link.close()
+
+    # -- the loop -------------------------------------------------------------------------
+    def run(self, duration: float | None = None) -> None:
+        """Run until `stop()` (or for `duration` wall seconds)."""
+        self._running = True
+        if self.config.lockstep:  # tell the autonomy the time it has to answer
+            self._send_due(force=LOCKSTEP_TELEMETRY)
+        end = None if duration is None else time.monotonic() + duration
+        while self._running:
+            self.run_once()
+            if end is not None and time.monotonic() >= end:
+                break
+
+    def run_once(self) -> None:
+        self.stats.loops += 1
+        while not self._calls.empty():
+            self._calls.get_nowait()()
+        sim = self.sim
+        wall = time.monotonic()
+        target = self.clock.allowed_us(sim.time_us, wall)
+        if target >= sim.time_us + PHYSICS_US:
+            self._advance_to(target - target % PHYSICS_US)
+            if self.config.lockstep:
+                self._send_due(force=LOCKSTEP_TELEMETRY)
+            self.clock.stepped(sim.time_us, time.monotonic())
+        self._send_broadcast()
+        now = time.monotonic()
+        wake = self.clock.wake_at(sim.time_us, self._next_event_us(), now)
+        self._poll(min(max(wake - now, 0.0), 0.05))
+
+    def _next_event_us(self) -> int:
+        t = self.sim.time_us + PHYSICS_US
+        due = self.autopilot.next_due_us()
+        ev = min(self.sim.next_world_us(), due if due is not None else t)
+        return max(t, ev)
+
+    def _advance_to(self, target_us: int) -> None:
+        sim, ap = self.sim, self.autopilot
+        while sim.time_us + PHYSICS_US <= target_us:
+            t = sim.time_us
+            nxt = self._next_event_us()
+            end = math.ceil(nxt / PHYSICS_US) * PHYSICS_US
+            end = min(end, t + MAX_CHUNK_US, target_us)
+            ap.set_time(t)
+            self._setpoint = ap.update((end - t) / 1e6)
+            infos = sim.advance(self._setpoint, end - t)
+            ap.set_time(sim.time_us)
+            self.stats.chunks += 1
+            for info in infos:
+                self._on_world_step(info)
+            self._send_due()
+            self._send_broadcast()
+
+    def _on_world_step(self, info: StepInfo) -> None:
+        for c in info.collisions:
+            self.stats.collisions += 1
+            what = "a wall" if c.kind == "static" else f"obstacle {c.obstacle}"
+            self.autopilot.commander.say(
+                f"Collision with {what} at {c.position[0]:.1f},{c.position[1]:.1f}",
+                mavlink.MAV_SEVERITY_WARNING,
+            )
+            if self.sim.scenario.run.on_collision == "crash":
+                self.autopilot.commander.crash("Vehicle crashed")
+        for listener in self._listeners:
+            listener(info)
+
+    def _send_due(self, force: tuple[str, ...] = ()) -> None:
+        for i, link in enumerate(self.links):
+            for msg in self.autopilot.due(i, force if i == 0 else ()):
+                link.send(msg)
+
+    def _send_broadcast(self) -> None:
+        msgs = self.autopilot.drain_broadcast()
+        for msg in msgs:
+            for link in self.links:
+                link.send(msg)
+
+    def _poll(self, timeout: float) -> None:
+        try:
+            ready, _, _ = select.select(self.links, [], [], timeout)
+        except InterruptedError:
+            return
+        for link in ready:
+            index = self.links.index(link)
+            for msg in link.receive(MAX_DATAGRAMS_PER_POLL):
+                for reply in self.autopilot.handle(msg, index):
+                    link.send(reply)
+            sysid = self.autopilot.system_id
+            if link.system_id != sysid:
+                for lk in self.links:
+                    lk.system_id = sysid
+
+    def _on_setpoint(self, msg: Any) -> None:
+        if isinstance(self.clock, LockstepClock):
+            self.clock.offer(msg.time_boot_ms, self.sim.time_us)

@@ -1,0 +1,128 @@
+"""The simulated vehicle in its world: physics, moving obstacles, collisions and the sensor.
+
+Time is integer microseconds of simulation time. Physics runs at `PHYSICS_HZ`; obstacles and
+collision checks at the world rate (a whole number of steps per `run.dt`, at least 50 Hz);
+the ray sensor once per `run.dt`. The map position is `vehicle.start` + (north, east).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sitl.control import Setpoint
+from sitl.motion import ObstacleState
+from sitl.params import McParams, SihParams
+from sitl.scenario import Scenario
+from sitl.sensor import RaySensor, Scan
+from sitl.vehicle import Vehicle, VehicleState
+from sitl.world import Collision, World
+
+PHYSICS_HZ = 250
+PHYSICS_US = 1_000_000 // PHYSICS_HZ
+MIN_WORLD_HZ = 50.0
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What one world step produced, handed to step listeners (perception, truth, logs)."""
+
+    time: float  # s of simulation time
+    vehicle: VehicleState
+    map_xy: tuple[float, float]
+    obstacles: ObstacleState
+    collisions: tuple[Collision, ...]  # contacts that began in this step
+    scan: Scan | None  # the newest scan, if one was taken in this step
+
+
+def _world_period_us(dt: float) -> int:
+    """A world period dividing run.dt into whole physics steps, at least MIN_WORLD_HZ."""
+    period_steps = max(1, round(dt * PHYSICS_HZ))
+    n = max(1, math.ceil(dt * MIN_WORLD_HZ - 1e-9))
+    while period_steps % n:
+        n += 1
+    return period_steps // n * PHYSICS_US
+
+
+class Simulation:
+    """World + Vehicle + RaySensor, advanced together in simulation time."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        sih: SihParams | None = None,
+        mc: McParams | None = None,
+    ) -> None:
+        self.vehicle = Vehicle(sih or SihParams(), mc or McParams(), rate_hz=PHYSICS_HZ)
+        self.reset(scenario)
+
+    def reset(self, scenario: Scenario) -> None:
+        """Start over in `scenario`: world, vehicle at rest at the local origin, time zero."""
+        self.scenario = scenario
+        self.world = World(scenario)
+        self.sensor = RaySensor(scenario.sensor)
+        self.vehicle.reset((0.0, 0.0, 0.0), 0.0)
+        self.time_us = 0
+        self.world_period_us = _world_period_us(scenario.run.dt)
+        self.sensor_period_us = max(round(scenario.run.dt * 1e6), self.world_period_us)
+        self._next_world_us = self.world_period_us
+        self._next_sensor_us = 0
+        self._touching: frozenset[tuple[str, int | None]] = frozenset()
+        self.collision_count = 0
+        self.last_scan: Scan | None = None
+
+    @property
+    def time(self) -> float:
+        return self.time_us / 1e6
+
+    def map_xy(self, state: VehicleState | None = None) -> tuple[float, float]:
+        s = state or self.vehicle.state
+        start = self.scenario.vehicle.start
+        return (start[0] + s.position[0], start[1] + s.position[1])
+
+    def next_world_us(self) -> int:
+        return self._next_world_us
+
+    def advance(self, setpoint: Setpoint | None, duration_us: int) -> list[StepInfo]:
+        """Fly `setpoint` for `duration_us` (whole physics steps); one StepInfo per world step."""
+        if duration_us % PHYSICS_US or duration_us < 0:
+            raise ValueError(f"duration must be whole {PHYSICS_US} us steps, got {duration_us}")
+        end = self.time_us + duration_us
+        infos: list[StepInfo] = []
+        while self.time_us < end:
+            chunk = min(end, self._next_world_us) - self.time_us
+            self.vehicle.step(setpoint, chunk / 1e6)
+            self.time_us += chunk
+            if self.time_us >= self._next_world_us:
+                self._next_world_us += self.world_period_us
+                infos.append(self._world_step())
+        return infos
+
+    def _world_step(self) -> StepInfo:
+        self.world.step(self.world_period_us / 1e6)
+        state = self.vehicle.state
+        xy = self.map_xy(state)
+        collisions = self._contacts(xy)
+        scan = None
+        if self.time_us >= self._next_sensor_us:
+            self._next_sensor_us += self.sensor_period_us
+            scan = self.sensor.scan(self.world, xy, state.yaw, stamp=self.time)
+            self.last_scan = scan
+        return StepInfo(self.time, state, xy, self.world.obstacles, collisions, scan)
+
+    def _contacts(self, xy: tuple[float, float]) -> tuple[Collision, ...]:
+        """Contacts that began now (a contact counts once, when it starts)."""
+        radius = self.scenario.vehicle.radius
+        touching: set[tuple[str, int | None]] = set()
+        if self.world.static.disc_hits_static(xy[0], xy[1], radius):
+            touching.add(("static", None))
+        obs = self.world.obstacles
+        if len(obs.radii):
+            gaps = np.hypot(obs.positions[:, 0] - xy[0], obs.positions[:, 1] - xy[1])
+            touching.update(("dynamic", int(i)) for i in np.flatnonzero(gaps < obs.radii + radius))
+        new = sorted(touching - self._touching, key=lambda k: (k[0], -1 if k[1] is None else k[1]))
+        self._touching = frozenset(touching)
+        self.collision_count += len(new)
+        return tuple(Collision(self.world.time, kind, idx, xy) for kind, idx in new)
