@@ -1,0 +1,66 @@
+"""Difficulty metrics: survivability of one Dataset I map (targets: < 2 ms sparse, 64
+samples; < 10 ms dense, 256 samples; one core), and every metric on all 540 Dataset I maps
+(target: under one minute), with the time of each metric per map.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.timing import summary_ms
+from scenarios.datasets import expand_maps, load_dataset
+from scenarios.metrics.base import MapView
+from scenarios.metrics.survivability import DENSE, SPARSE, survivability
+from scenarios.metrics.table import compute_map_metrics
+
+DATASET1 = Path(__file__).resolve().parents[1] / "scenarios" / "dataset1.yaml"
+
+
+def _survivability_times(maps, config) -> np.ndarray:
+    """Per map: a fresh view (so the obstacle rollout is paid) and the survivability."""
+    out = np.empty(len(maps))
+    for i, (spec, initial) in enumerate(maps):
+        start = time.perf_counter()
+        survivability(MapView(spec.scenario, initial), config)
+        out[i] = time.perf_counter() - start
+    return out
+
+
+def _linear_fit(maps, values: np.ndarray) -> str:
+    """The paper's fit of survivability difficulty on the settings (its R^2 = 0.95)."""
+    d = 10.0 - 10.0 * (values - values.min()) / (values.max() - values.min())
+    x = np.array([[1.0, *(float(v) for _, v in m.setting)] for m in maps])
+    coef, *_ = np.linalg.lstsq(x, d, rcond=None)
+    r2 = 1.0 - np.sum((x @ coef - d) ** 2) / np.sum((d - d.mean()) ** 2)
+    return (
+        f"D ~ {coef[0]:.2f} + {coef[1]:.3f} N + {coef[2]:.2f} r + {coef[3]:.2f} v  (R^2 {r2:.2f})"
+    )
+
+
+def main() -> None:
+    maps = expand_maps(load_dataset(DATASET1))
+    pool = [(m, MapView(m.scenario).initial) for m in maps[::5]]  # 108 maps, every setting
+    _survivability_times(pool[:10], SPARSE)  # warm-up
+    print("survivability, sparse (64)  ", summary_ms(_survivability_times(pool, SPARSE)),
+          "  target < 2 ms")  # fmt: skip
+    print("survivability, dense (256)  ", summary_ms(_survivability_times(pool, DENSE)),
+          "  target < 10 ms")  # fmt: skip
+
+    start = time.perf_counter()
+    table = compute_map_metrics(maps)
+    total = time.perf_counter() - start
+    print(f"all {len(maps)} Dataset I maps, every metric: {total:.1f} s   target < 60 s")
+    print(f"  {'map generation + rollout':<26} {np.median(table.setup_seconds) * 1e3:7.2f} ms/map")
+    for j, metric in enumerate(table.metrics):
+        print(f"  {metric.label:<26} {np.median(table.seconds[:, j]) * 1e3:7.2f} ms/map (median)")
+    s = table.column("survivability")
+    print(f"survivability range {s.min():.2f} .. {s.max():.2f} s (paper: 1.73 .. 10.64 s)")
+    print("fit on the settings:", _linear_fit(maps, s))
+    print("  (paper: D ~ -6.01 + 0.226 N + 2.65 r + 1.10 v, R^2 0.95)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,156 @@
+"""`swerve metrics DIR`: every difficulty metric of a finished batch, and its evaluation.
+
+Reads `DIR/flights.csv` and the dataset copy `DIR/dataset.yaml` (to regenerate the maps),
+writes `DIR/maps.csv`, `DIR/evaluation.csv` and `DIR/plots/*.png`, and returns the text of
+the paper-style tables. With a Dataset I directory as reference (`fit_on`), it also fits
+success against survivability there and reports the share of this batch's maps within
+1, 2 and 3 sigma (`DIR/sigma.csv`), as the paper's Tables III-V.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from bridge.errors import SwerveError
+from scenarios import plots, report
+from scenarios.datasets import combination_label, expand_maps, load_dataset
+from scenarios.evaluation import (
+    fit_success_curve,
+    normalised_difficulty,
+    score_metric,
+    sigma_shares,
+)
+from scenarios.metrics.table import compute_map_metrics
+from scenarios.runner.store import CSV_NAME, read_csv
+from scenarios.success import success_table
+
+DATASET_COPY = "dataset.yaml"
+
+
+@dataclass(frozen=True)
+class MetricsOptions:
+    directory: Path
+    dataset: Path | None = None  # default: DIR/dataset.yaml
+    fit_on: Path | None = None  # a Dataset I batch directory with maps.csv
+    resamples: int = 500  # bootstrap resamples; 0 turns the CIs off
+    plots: bool = True
+    progress: bool = True
+
+
+def run_metrics(options: MetricsOptions) -> str:
+    """Compute, write and evaluate; returns the tables to print."""
+    directory = options.directory
+    if not directory.is_dir():
+        raise SwerveError(f"{directory}: not a directory")
+    dataset_path = options.dataset or directory / DATASET_COPY
+    if not dataset_path.exists():
+        raise SwerveError(
+            f"{dataset_path}: dataset file missing (the runner writes this copy; "
+            "or pass --dataset FILE)"
+        )
+    dataset = load_dataset(dataset_path)
+    labels = [combination_label(c) for c in dataset.combinations]
+    table = success_table(read_csv(directory / CSV_NAME), labels).complete()
+    if not len(table.map_ids):
+        raise SwerveError(
+            f"{directory / CSV_NAME}: no map has a counted flight of every combination"
+        )
+    known = {spec.map_id: spec for spec in expand_maps(dataset)}
+    unknown = sorted(set(table.map_ids.tolist()) - set(known))
+    if unknown:
+        raise SwerveError(
+            f"{directory / CSV_NAME}: map_id: not in {dataset_path.name}, got {unknown[0]}"
+        )
+    specs = [known[int(m)] for m in table.map_ids]
+    metrics = compute_map_metrics(
+        specs, progress=_progress(len(specs)) if options.progress else None
+    )
+    success = table.success
+
+    scores = [
+        score_metric(m.name, metrics.values[:, j], m.harder_when_higher, success, options.resamples)
+        for j, m in enumerate(metrics.metrics)
+    ]
+    metric_labels = [m.label for m in metrics.metrics]
+    ms_per_map = list(np.median(metrics.seconds, axis=0) * 1e3)
+    report.write_maps_csv(directory / report.MAPS_CSV, specs, metrics, table)
+    report.write_evaluation_csv(
+        directory / report.EVALUATION_CSV, scores, metric_labels, ms_per_map
+    )
+
+    setup_ms = float(np.median(metrics.setup_seconds) * 1e3)
+    text = [
+        f"{dataset.name}: {len(specs)} maps, {int(table.trials.sum())} flights, "
+        f"{len(table.combinations)} combinations",
+        "",
+        report.results_table(scores, metric_labels, ms_per_map),
+        f"(time/map: each metric's own cost; + {setup_ms:.2f} ms shared obstacle generation "
+        "and rollout per map)",
+        "",
+        report.success_summary(table, max(options.resamples, 100)),
+    ]
+    curves = None
+    survivability = metrics.column("survivability")
+    if options.fit_on is not None:
+        reference = report.read_reference_maps(options.fit_on / report.MAPS_CSV)
+        curves, shares = {}, {}
+        for j, combo in enumerate(table.combinations):
+            if combo not in reference.success:
+                continue
+            ok = np.isfinite(reference.success[combo])
+            curves[combo] = fit_success_curve(
+                reference.survivability[ok], reference.success[combo][ok]
+            )
+            shares[combo] = sigma_shares(curves[combo], survivability, success[:, j])
+        report.write_sigma_csv(directory / report.SIGMA_CSV, shares, len(specs))
+        text += [
+            "",
+            f"within k sigma of the curve fitted on {options.fit_on}:",
+            report.sigma_table(shares),
+        ]
+    if options.plots:
+        _plot(
+            directory / "plots", metrics, scores, metric_labels, success, table.combinations, curves
+        )
+        text += ["", f"plots in {directory / 'plots'}"]
+    return "\n".join(text)
+
+
+def _progress(total: int):
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc="metrics", unit="map", file=sys.stderr, disable=None)
+
+    def update(done: int, _total: int) -> None:
+        bar.update(done - bar.n)
+        if done == total:
+            bar.close()
+
+    return update
+
+
+def _plot(out: Path, metrics, scores, labels, success, combinations, curves) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    difficulties = {
+        m.label: normalised_difficulty(metrics.values[:, j], m.harder_when_higher)
+        for j, m in enumerate(metrics.metrics)
+    }
+    plots.success_vs_metrics(out / "success_vs_metrics.png", difficulties, success, combinations)
+    plots.success_vs_survivability(
+        out / "success_vs_survivability.png",
+        metrics.column("survivability"),
+        success,
+        combinations,
+        curves,
+    )
+    plots.srcc_cv_bars(out / "srcc_cv.png", scores, labels)
+    settings = {
+        "obstacle count": metrics.obstacle_counts.astype(float),
+        "mean obstacle radius (m)": metrics.mean_radius,
+        "mean obstacle speed (m/s)": metrics.mean_speed,
+    }
+    plots.success_by_setting(out / "success_by_setting.png", settings, success, combinations)

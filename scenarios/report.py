@@ -1,0 +1,191 @@
+"""What `swerve metrics` writes and prints: maps.csv, evaluation.csv, sigma.csv and tables.
+
+Column names are fixed here once: the metric names of the registry, `success_<combination>`
+and `trials_<combination>` per planner combination.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from bridge.errors import SwerveError
+from scenarios.datasets import MapSpec
+from scenarios.evaluation import MetricScore, bootstrap_success_rate
+from scenarios.metrics.table import MapMetrics
+from scenarios.success import SuccessTable
+
+MAPS_CSV = "maps.csv"
+EVALUATION_CSV = "evaluation.csv"
+SIGMA_CSV = "sigma.csv"
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceMaps:
+    """What a Dataset II evaluation needs of a Dataset I run: its maps.csv, read back."""
+
+    survivability: np.ndarray  # (M,)
+    success: dict[str, np.ndarray]  # combination -> (M,)
+
+
+def _write_rows(path: Path, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    with tmp.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows(rows)
+    os.replace(tmp, path)
+
+
+def _fmt(value: float) -> str:
+    return "" if not np.isfinite(value) else f"{value:.6g}"
+
+
+def write_maps_csv(
+    path: Path, specs: Sequence[MapSpec], metrics: MapMetrics, table: SuccessTable
+) -> None:
+    """One row per map: its setting, obstacle summary, every metric and success rates."""
+    setting_keys = [key for key, _ in specs[0].setting] if specs else []
+    header = [
+        "map_id",
+        "name",
+        "seed",
+        *setting_keys,
+        "obstacles",
+        "mean_radius_m",
+        "mean_speed_mps",
+        *(m.name for m in metrics.metrics),
+        *(f"success_{c}" for c in table.combinations),
+        *(f"trials_{c}" for c in table.combinations),
+    ]
+    row_of = {int(m): i for i, m in enumerate(table.map_ids)}
+    success, trials = table.success, table.trials
+    rows = []
+    for i, spec in enumerate(specs):
+        r = row_of[spec.map_id]
+        rows.append(
+            [
+                spec.map_id,
+                spec.scenario.name,
+                spec.scenario.seed,
+                *(value for _, value in spec.setting),
+                int(metrics.obstacle_counts[i]),
+                _fmt(metrics.mean_radius[i]),
+                _fmt(metrics.mean_speed[i]),
+                *(_fmt(v) for v in metrics.values[i]),
+                *(_fmt(v) for v in success[r]),
+                *(int(v) for v in trials[r]),
+            ]
+        )
+    _write_rows(path, header, rows)
+
+
+def read_reference_maps(path: Path) -> ReferenceMaps:
+    """The survivability and success columns of a finished maps.csv."""
+    try:
+        with path.open(newline="") as handle:
+            rows = list(csv.DictReader(handle))
+    except OSError as exc:
+        raise SwerveError(f"{path}: cannot read: {exc.strerror}") from None
+    if not rows or "survivability" not in rows[0]:
+        raise SwerveError(
+            f"{path}: survivability: column missing, got {list(rows[0]) if rows else []}"
+        )
+    combos = [k.removeprefix("success_") for k in rows[0] if k.startswith("success_")]
+    try:
+        s = np.array([float(r["survivability"]) for r in rows])
+        success = {c: np.array([float(r[f"success_{c}"] or "nan") for r in rows]) for c in combos}
+    except ValueError as exc:
+        raise SwerveError(f"{path}: bad value ({exc})") from None
+    return ReferenceMaps(s, success)
+
+
+def write_evaluation_csv(
+    path: Path, scores: Sequence[MetricScore], labels: Sequence[str], ms_per_map: Sequence[float]
+) -> None:
+    header = [
+        "metric",
+        "label",
+        "srcc_mean",
+        "srcc_std",
+        "srcc_ci_low",
+        "srcc_ci_high",
+        "cv_mean",
+        "cv_std",
+        "cv_groups",
+        "ms_per_map",
+    ]
+    rows = [
+        [
+            s.metric,
+            label,
+            _fmt(s.srcc_mean),
+            _fmt(s.srcc_std),
+            _fmt(s.srcc_ci[0]),
+            _fmt(s.srcc_ci[1]),
+            _fmt(s.cv_mean),
+            _fmt(s.cv_std),
+            s.groups,
+            _fmt(ms),
+        ]
+        for s, label, ms in zip(scores, labels, ms_per_map, strict=True)
+    ]
+    _write_rows(path, header, rows)
+
+
+def write_sigma_csv(path: Path, shares: dict[str, tuple[float, float, float]], maps: int) -> None:
+    header = ["combination", "maps", "within_1_sigma", "within_2_sigma", "within_3_sigma"]
+    _write_rows(path, header, [[c, maps, *(_fmt(v) for v in s)] for c, s in shares.items()])
+
+
+def results_table(
+    scores: Sequence[MetricScore], labels: Sequence[str], ms_per_map: Sequence[float]
+) -> str:
+    """The paper's results table: metric | SRCC | CV | time per map."""
+    lines = [
+        f"{'metric':<26} {'SRCC':>15} {'95% CI':>15} {'CV':>15} {'time/map':>10}",
+    ]
+    for s, label, ms in zip(scores, labels, ms_per_map, strict=True):
+        lines.append(
+            f"{label:<26} {s.srcc_mean:>7.3f} +- {s.srcc_std:<5.3f}"
+            f" [{s.srcc_ci[0]:.3f}, {s.srcc_ci[1]:.3f}]"
+            f" {s.cv_mean:>7.3f} +- {s.cv_std:<5.3f} {ms:>7.2f} ms"
+        )
+    return "\n".join(lines)
+
+
+def success_summary(table: SuccessTable, resamples: int = 1000, seed: int = 0) -> str:
+    """Success rate per combination (over all its flights, with a map-bootstrap CI) and the
+    shares of the main failures, as the paper's success table."""
+    lines = [
+        f"{'combination':<32} {'success':>8} {'95% CI':>15} {'dyn. coll.':>10} {'deadlock':>9}"
+        f" {'flights':>8}"
+    ]
+    dynamic = table.outcome_share("dynamic_collision")
+    deadlock = table.outcome_share("deadlock")
+    for j, name in enumerate(table.combinations):
+        rates, weights = table.success[:, j], table.trials[:, j]
+        keep = weights > 0
+        if not keep.any():
+            continue
+        rate, low, high = bootstrap_success_rate(rates[keep], weights[keep], resamples, seed)
+        lines.append(
+            f"{name:<32} {rate:>8.3f} [{low:.3f}, {high:.3f}] {dynamic[j]:>10.3f}"
+            f" {deadlock[j]:>9.3f} {int(weights.sum()):>8d}"
+        )
+    if table.errors:
+        lines.append(f"({table.errors} flights ended in a pipeline error and are not counted)")
+    return "\n".join(lines)
+
+
+def sigma_table(shares: dict[str, tuple[float, float, float]]) -> str:
+    lines = [f"{'combination':<32} {'1 sigma':>8} {'2 sigma':>8} {'3 sigma':>8}"]
+    lines.append(f"{'(Gaussian)':<32} {'68.0%':>8} {'95.0%':>8} {'99.7%':>8}")
+    for name, (a, b, c) in shares.items():
+        lines.append(f"{name:<32} {a:>8.1%} {b:>8.1%} {c:>8.1%}")
+    return "\n".join(lines)

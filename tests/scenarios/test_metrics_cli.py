@@ -1,0 +1,118 @@
+"""`swerve survivability` and `swerve metrics` through the real CLI on real files."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from scenarios.cli import main
+from scenarios.datasets import expand_maps, expand_trials, load_dataset
+from scenarios.metrics.base import MapView
+from scenarios.metrics.survivability import survivability
+from scenarios.runner.store import FlightRow, write_csv_atomic
+
+DATASET = {
+    "name": "tiny",
+    "base": {"obstacles": {"random": {"radius": 1.0}}},
+    "grid": {"obstacles.random.count": [5, 15, 30], "obstacles.random.speed": [2.0, 6.0]},
+    "seeds": 2,
+    "trials": {"start_goal": "grid3x3", "max_speed": [4.0], "per_map": 6},
+    "combinations": [
+        {"planner": "local_primitives", "gaze": "fullrange"},
+        {"planner": "global_primitives", "gaze": "finean"},
+    ],
+}
+
+
+def _batch(directory: Path, data: dict) -> None:
+    """A finished batch whose success rate follows survivability (what the paper found)."""
+    directory.mkdir()
+    (directory / "dataset.yaml").write_text(yaml.safe_dump(data))
+    dataset = load_dataset(directory / "dataset.yaml")
+    maps = {m.map_id: m for m in expand_maps(dataset)}
+    share = {i: survivability(MapView(m.scenario)).survivability_s / 12.0 for i, m in maps.items()}
+    rows, seen = [], {}
+    for t in expand_trials(dataset):
+        k = seen[(t.map_id, t.planner)] = seen.get((t.map_id, t.planner), -1) + 1
+        bonus = 0.1 if t.planner == "local_primitives" else 0.0
+        ok = k < round(6 * min(share[t.map_id] + bonus, 1.0))
+        outcome = "success" if ok else "dynamic_collision"
+        rows.append(
+            FlightRow(
+                t.map_id, t.trial, t.planner, t.gaze, "4,4", "46,46", t.max_speed,
+                outcome, 20.0, 50.0, 0.3, f"logs/{t.map_id}-{t.trial}.mcap",
+            )
+        )  # fmt: skip
+    write_csv_atomic(directory / "flights.csv", rows)
+
+
+def test_survivability_prints_json(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    path = tmp_path / "map.yaml"
+    path.write_text(yaml.safe_dump({"seed": 2, "obstacles": {"random": {"count": 20}}}))
+    assert main(["survivability", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["samples"] == 64 and 0.0 < out["survivability_s"] < 12.0
+    assert main(["survivability", str(path), "--dense", "--seed", "5"]) == 0
+    dense = json.loads(capsys.readouterr().out)
+    assert dense["samples"] == 256 and dense["seed"] == 5
+
+
+def test_survivability_bad_file_exits_2_with_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text("obstacles: {random: {count: many}}\n")
+    assert main(["survivability", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "bad.yaml: obstacles.random.count" in err
+
+
+def test_metrics_on_a_batch_writes_maps_evaluation_and_plots(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    run = tmp_path / "run"
+    _batch(run, DATASET)
+    assert main(["metrics", str(run), "--resamples", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "survivability (sparse)" in out and "fullrange+local_primitives" in out
+    with (run / "maps.csv").open() as handle:
+        maps = list(csv.DictReader(handle))
+    assert len(maps) == 12
+    assert {"survivability", "density", "vo_feasibility_dense"} <= set(maps[0])
+    assert "success_fullrange+local_primitives" in maps[0]
+    with (run / "evaluation.csv").open() as handle:
+        evaluation = {row["metric"]: row for row in csv.DictReader(handle)}
+    assert len(evaluation) == 8
+    assert float(evaluation["survivability"]["srcc_mean"]) > 0.9
+    assert float(evaluation["survivability"]["srcc_mean"]) > float(
+        evaluation["density"]["srcc_mean"]
+    )
+    for name in ("success_vs_metrics", "success_vs_survivability", "srcc_cv", "success_by_setting"):
+        assert (run / "plots" / f"{name}.png").stat().st_size > 1000
+
+    # Dataset II style: the same kind of batch, scored against the first one's fit.
+    other = tmp_path / "other"
+    _batch(other, {**DATASET, "name": "other", "base": {"seed": 50, **DATASET["base"]}})
+    assert (
+        main(["metrics", str(other), "--fit-on", str(run), "--no-plots", "--resamples", "0"]) == 0
+    )
+    out = capsys.readouterr().out
+    assert "3 sigma" in out
+    with (other / "sigma.csv").open() as handle:
+        sigma = list(csv.DictReader(handle))
+    assert len(sigma) == 2
+    assert all(float(r["within_3_sigma"]) >= float(r["within_1_sigma"]) for r in sigma)
+    assert np.isfinite(float(sigma[0]["within_2_sigma"]))
+
+
+def test_metrics_on_a_bad_directory_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    assert main(["metrics", str(tmp_path / "missing")]) == 2
+    assert "not a directory" in capsys.readouterr().err
+    assert main(["metrics", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "dataset.yaml: dataset file missing" in err and "\n" not in err
