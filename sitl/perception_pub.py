@@ -1,9 +1,9 @@
 """Simulated perception and ground truth on Zenoh, from the SITL's step listeners.
 
-After every world step the SITL calls `PerceptionPublisher.on_step`, which casts the sensor
-from the vehicle's true pose and publishes, all stamped with simulation time (the same clock
-as the autopilot's `time_boot_ms`, which is what lets `swerve fly` pair frames with
-telemetry and answer lockstep steps):
+After every world step the SITL hands its `StepInfo` to `PerceptionPublisher.on_step_info`;
+each sensor instant becomes one frame, stamped with simulation time (the same clock as the
+autopilot's `time_boot_ms`, which is what lets `swerve fly` pair frames with telemetry and
+answer lockstep steps):
 
 - `swerve/<v>/perception/scan` and `.../perception/detections` (what a sensor driver gives),
 - `swerve/<v>/sim/truth` (vehicle, every obstacle, contacts that began since the last one).
@@ -58,6 +58,36 @@ class Frame:
     truth: SimTruth
 
 
+def _truth(
+    stamp: float,
+    xy: tuple[float, float],
+    velocity: tuple[float, float],
+    yaw: float,
+    altitude: float,
+    radius: float,
+    yaw_rate: float,
+    obstacles: Any,
+    collisions: tuple[CollisionEvent, ...],
+    collision_count: int,
+) -> SimTruth:
+    return SimTruth(
+        stamp=stamp,
+        vehicle=VehicleTruth(
+            position=(float(xy[0]), float(xy[1])),
+            velocity=(float(velocity[0]), float(velocity[1])),
+            yaw=float(yaw),
+            altitude=float(altitude),
+            radius=radius,
+            yaw_rate=float(yaw_rate),
+        ),
+        obstacle_positions=obstacles.positions,
+        obstacle_velocities=obstacles.velocities,
+        obstacle_radii=obstacles.radii,
+        collisions=collisions,
+        collision_count=collision_count,
+    )
+
+
 def sense(
     world: World,
     sensor: RaySensor,
@@ -70,24 +100,18 @@ def sense(
     start = world.scenario.vehicle.start
     xy = (start[0] + pose.north, start[1] + pose.east)
     scan = sensor.scan(world, xy, pose.yaw, stamp=pose.time)
-    detections = sensor.detect(world, rng)
-    detections = Detections(stamp=pose.time, items=detections.items)
-    obstacles = world.obstacles
-    truth = SimTruth(
-        stamp=pose.time,
-        vehicle=VehicleTruth(
-            position=xy,
-            velocity=(pose.v_north, pose.v_east),
-            yaw=pose.yaw,
-            altitude=pose.altitude,
-            radius=world.scenario.vehicle.radius,
-            yaw_rate=pose.yaw_rate,
-        ),
-        obstacle_positions=obstacles.positions,
-        obstacle_velocities=obstacles.velocities,
-        obstacle_radii=obstacles.radii,
-        collisions=collisions,
-        collision_count=collision_count,
+    detections = Detections(stamp=pose.time, items=sensor.detect(world, rng).items)
+    truth = _truth(
+        pose.time,
+        xy,
+        (pose.v_north, pose.v_east),
+        pose.yaw,
+        pose.altitude,
+        world.scenario.vehicle.radius,
+        pose.yaw_rate,
+        world.obstacles,
+        collisions,
+        collision_count,
     )
     return Frame(scan, detections, truth)
 
@@ -119,56 +143,76 @@ class ContactTracker:
 
 
 class PerceptionPublisher:
-    """Publishes perception and truth for one vehicle at the sensor rate."""
+    """Publishes perception and truth for one vehicle, one frame per sensor instant.
 
-    def __init__(
-        self,
-        session: Any,
-        vehicle: str,
-        world: World,
-        on_collision: Callable[[CollisionEvent], None] | None = None,
-    ) -> None:
-        self.world = world
+    Two ways in: `on_step_info` is the SITL's step listener (the simulation already cast the
+    scan and found the contacts), `on_pose` drives a world of its own around an external
+    vehicle's pose (`--follow`). Both end in `publish`.
+    """
+
+    def __init__(self, session: Any, vehicle: str, scenario: Scenario) -> None:
         self.vehicle = vehicle
         self._session = session
         self._scan = TypedPublisher[Scan](session, vehicle, SCAN)
         self._detections = TypedPublisher[Detections](session, vehicle, DETECTIONS)
         self._truth = TypedPublisher[SimTruth](session, vehicle, TRUTH)
-        self._on_collision = on_collision
         self._queryable = None
         self.frames = 0
-        self._setup(world.scenario)
-
-    def _setup(self, scenario: Scenario) -> None:
-        self.sensor = RaySensor(scenario.sensor)
-        self.rng = np.random.default_rng(scenario.seed)
-        self.period = scenario.run.dt
-        self.contacts = ContactTracker()
-        self._next = -math.inf
+        self.reset(scenario)
 
     def reset(self, scenario: Scenario) -> None:
         """After the SITL reset its world: restart the sensor rate, noise and contact count."""
-        self._setup(scenario)
+        self.scenario = scenario
+        self.rng = np.random.default_rng(scenario.seed)
+        self.period = scenario.run.dt
+        self.contacts = ContactTracker()
+        self._pending: list[CollisionEvent] = []
+        self._next = -math.inf
 
-    def on_step(self, pose: Pose) -> Frame | None:
-        """Step listener: publish a frame when the sensor period has elapsed."""
+    def publish(self, frame: Frame) -> None:
+        # Truth first: by the time a subscriber holds the whole perception frame, the truth of
+        # that instant is already out (the recorder and the batch runner rely on it).
+        self._truth.put(frame.truth)
+        self._detections.put(frame.detections)
+        self._scan.put(frame.scan)
+        self.frames += 1
+
+    def on_step_info(self, info: Any, world: World, sensor: RaySensor) -> Frame | None:
+        """SITL step listener (`sitl.simulation.StepInfo`): publish when a scan was taken."""
+        for c in info.collisions:
+            self._pending.append(CollisionEvent(c.time, c.kind, c.obstacle, c.position))
+        self.contacts.count += len(info.collisions)
+        if info.scan is None:
+            return None
+        state = info.vehicle
+        detections = sensor.detect(world, self.rng)
+        truth = _truth(
+            info.time,
+            info.map_xy,
+            (state.velocity[0], state.velocity[1]),
+            state.yaw,
+            -state.position[2],
+            self.scenario.vehicle.radius,
+            state.angular_velocity[2],
+            info.obstacles,
+            tuple(self._pending),
+            self.contacts.count,
+        )
+        self._pending = []
+        frame = Frame(info.scan, Detections(info.time, detections.items), truth)
+        self.publish(frame)
+        return frame
+
+    def on_pose(self, pose: Pose, world: World, sensor: RaySensor) -> Frame | None:
+        """`--follow`: a frame from our own world around an external pose, at the sensor rate."""
         if pose.time < self._next - 1e-6:
             return None
         self._next = max(self._next, pose.time) + self.period  # accumulate deadlines
-        start = self.world.scenario.vehicle.start
+        start = world.scenario.vehicle.start
         xy = (start[0] + pose.north, start[1] + pose.east)
-        events = self.contacts.update(self.world, xy, pose.time)
-        frame = sense(self.world, self.sensor, pose, self.rng, events, self.contacts.count)
-        scan, detections, truth = frame.scan, frame.detections, frame.truth
-        # Truth first: by the time a subscriber sees the whole perception frame, the truth for
-        # that instant is already out (the recorder and the batch runner rely on it).
-        self._truth.put(truth)
-        self._detections.put(detections)
-        self._scan.put(scan)
-        self.frames += 1
-        if self._on_collision is not None:
-            for event in events:
-                self._on_collision(event)
+        events = self.contacts.update(world, xy, pose.time)
+        frame = sense(world, sensor, pose, self.rng, events, self.contacts.count)
+        self.publish(frame)
         return frame
 
     def serve_reset(self, reset: Callable[[Scenario], None]) -> None:

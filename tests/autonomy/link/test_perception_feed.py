@@ -11,6 +11,7 @@ from bridge.errors import SwerveError
 from bridge.zenoh import Latest, SessionConfig, open_session
 from sitl.perception_pub import PerceptionPublisher, Pose, request_reset
 from sitl.scenario import default_scenario
+from sitl.sensor import RaySensor
 from sitl.world import World
 
 ENDPOINT = "tcp/127.0.0.1:17510"
@@ -35,7 +36,8 @@ def _wait(predicate, timeout: float = 3.0) -> bool:
 def test_frames_arrive_paired_and_stamped_at_the_sensor_rate(sessions) -> None:
     hub, spoke = sessions
     world = World(default_scenario())
-    publisher = PerceptionPublisher(hub, "v3", world)
+    sensor = RaySensor(world.scenario.sensor)
+    publisher = PerceptionPublisher(hub, "v3", world.scenario)
     feed = PerceptionFeed()
     handles = feed.subscribe(spoke, "v3")
     truth = Latest(spoke, "v3", "sim/truth")
@@ -45,7 +47,7 @@ def test_frames_arrive_paired_and_stamped_at_the_sensor_rate(sessions) -> None:
     for k in range(12):  # physics-rate steps of dt/2: every other one is a sensor instant
         t = round(k * dt / 2, 6)
         pose = Pose(time=t, north=1.0 + t, east=0.5, yaw=0.7)
-        if publisher.on_step(pose) is not None:
+        if publisher.on_pose(pose, world, sensor) is not None:
             published.append(t)
         world.step(dt / 2)
     assert published == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
@@ -67,7 +69,7 @@ def test_frames_arrive_paired_and_stamped_at_the_sensor_rate(sessions) -> None:
 def test_reset_queryable_resets_to_the_given_scenario(sessions) -> None:
     hub, spoke = sessions
     world = World(default_scenario())
-    publisher = PerceptionPublisher(hub, "v4", world)
+    publisher = PerceptionPublisher(hub, "v4", world.scenario)
     seen = []
 
     def reset(scenario) -> None:

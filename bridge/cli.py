@@ -1,0 +1,69 @@
+"""`swerve bridge`: MAVLink <-> Zenoh for any PX4-style autopilot."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parsers(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "bridge",
+        help="MAVLink <-> Zenoh: fmu/out telemetry, fmu/in setpoints and commands",
+        description="Republish PX4 telemetry on swerve/<v>/fmu/out/{vehicle_odometry, "
+        "vehicle_status} and turn swerve/<v>/fmu/in/{trajectory_setpoint, vehicle_command} "
+        "into MAVLink. Each autopilot heard (sysid S) gets the namespace swerve/v<S-1>.",
+    )
+    p.add_argument(
+        "--connect",
+        metavar="URL",
+        action="append",
+        help="MAVSDK-style connection string; repeat for several links "
+        "(default udpin://0.0.0.0:14540+INSTANCE)",
+    )
+    p.add_argument("--instance", type=int, default=0, help="instance I for the default ports")
+    p.add_argument(
+        "--zenoh",
+        metavar="ENDPOINT",
+        help="join the Zenoh hub at ENDPOINT (e.g. a running `swerve sitl`) instead of being it",
+    )
+    p.add_argument(
+        "--listen", metavar="ENDPOINT", help="hub endpoint to listen on (tcp/127.0.0.1:7447+I)"
+    )
+    p.add_argument("--router", metavar="ENDPOINT", help="use a zenohd router instead")
+    p.set_defaults(func=run_bridge_command)
+
+
+def run_bridge_command(args: argparse.Namespace) -> int:
+    import signal
+    import threading
+
+    from bridge.mavlink_zenoh import run_bridge
+    from bridge.zenoh import SessionConfig, default_endpoint, open_session
+
+    urls = args.connect or [f"udpin://0.0.0.0:{14540 + args.instance}"]
+    if args.zenoh:
+        config = SessionConfig(connect=(args.zenoh,), router=args.router)
+    else:
+        listen = args.listen or default_endpoint(args.instance)
+        config = SessionConfig(listen=(listen,), router=args.router)
+    session = open_session(config)
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    where = args.router or ", ".join(config.listen + config.connect)
+    print(f"bridge: MAVLink {', '.join(urls)} <-> Zenoh {where}", flush=True)
+    try:
+        stats = run_bridge(
+            urls,
+            session,
+            stop,
+            on_vehicle=lambda v: print(f"bridge: vehicle swerve/{v}", flush=True),
+        )
+    finally:
+        session.close()
+    print(
+        f"bridge: stopped; {stats.telemetry} odometry out, {stats.setpoints} setpoints and "
+        f"{stats.commands} commands in",
+        flush=True,
+    )
+    return 0
