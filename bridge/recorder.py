@@ -205,9 +205,39 @@ class Recorder:
     def to_file(
         cls, path: str | Path, info: RecordingInfo | None = None, **kwargs: Any
     ) -> Recorder:
-        sink_keys = ("chunk_size", "compression")
-        sink_args = {k: kwargs.pop(k) for k in sink_keys if k in kwargs}
-        return cls([McapSink(path, **sink_args)], info, **kwargs)
+        """Record into one MCAP file."""
+        return cls.open(path, info=info, **kwargs)
+
+    @classmethod
+    def open(
+        cls,
+        path: str | Path | None = None,
+        *,
+        foxglove_port: int | None = None,
+        info: RecordingInfo | None = None,
+        chunk_size: int = 256 * 1024,
+        compression: str = "zstd",
+        **kwargs: Any,
+    ) -> Recorder:
+        """Record into `path` (MCAP) and/or serve live to Foxglove on `foxglove_port`.
+
+        What `--record FILE` and `--foxglove [PORT]` on sitl, fly and demo map onto.
+        """
+        sinks: list[Sink] = []
+        if path is not None:
+            sinks.append(McapSink(path, chunk_size=chunk_size, compression=compression))
+        if foxglove_port is not None:
+            from bridge.foxglove import LiveView
+
+            try:
+                sinks.append(LiveView(port=foxglove_port))
+            except SwerveError:
+                for sink in sinks:
+                    sink.close()
+                raise
+        if not sinks:
+            raise SwerveError("recorder: output: give a file, a Foxglove port or both, got neither")
+        return cls(sinks, info, **kwargs)
 
     # -- producers (any thread) --------------------------------------------------------
 
