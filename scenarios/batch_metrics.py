@@ -97,20 +97,20 @@ def run_metrics(options: MetricsOptions) -> str:
     survivability = metrics.column("survivability")
     if options.fit_on is not None:
         reference = report.read_reference_maps(options.fit_on / report.MAPS_CSV)
-        curves, shares = {}, {}
+        curves, shares, own = {}, {}, {}
         for j, combo in enumerate(table.combinations):
             if combo not in reference.success:
                 continue
             ok = np.isfinite(reference.success[combo])
-            curves[combo] = fit_success_curve(
-                reference.survivability[ok], reference.success[combo][ok]
-            )
+            s_ref, y_ref = reference.survivability[ok], reference.success[combo][ok]
+            curves[combo] = fit_success_curve(s_ref, y_ref)
+            own[f"{combo} (fit data)"] = sigma_shares(curves[combo], s_ref, y_ref)
             shares[combo] = sigma_shares(curves[combo], survivability, success[:, j])
         report.write_sigma_csv(directory / report.SIGMA_CSV, shares, len(specs))
         text += [
             "",
-            f"within k sigma of the curve fitted on {options.fit_on}:",
-            report.sigma_table(shares),
+            f"maps within k sigma of success vs survivability fitted on {options.fit_on}:",
+            report.sigma_table({**own, **shares}),
         ]
     if options.plots:
         _plot(

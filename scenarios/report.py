@@ -16,7 +16,7 @@ import numpy as np
 
 from bridge.errors import SwerveError
 from scenarios.datasets import MapSpec
-from scenarios.evaluation import MetricScore, bootstrap_success_rate
+from scenarios.evaluation import MetricScore, bootstrap_success_rate, normalised_difficulty
 from scenarios.metrics.table import MapMetrics
 from scenarios.success import SuccessTable
 
@@ -49,7 +49,8 @@ def _fmt(value: float) -> str:
 def write_maps_csv(
     path: Path, specs: Sequence[MapSpec], metrics: MapMetrics, table: SuccessTable
 ) -> None:
-    """One row per map: its setting, obstacle summary, every metric and success rates."""
+    """One row per map: its setting, obstacle summary, every metric (raw and as a 0-10
+    difficulty over this batch) and success rates."""
     setting_keys = [key for key, _ in specs[0].setting] if specs else []
     header = [
         "map_id",
@@ -60,9 +61,16 @@ def write_maps_csv(
         "mean_radius_m",
         "mean_speed_mps",
         *(m.name for m in metrics.metrics),
+        *(f"{m.name}_difficulty" for m in metrics.metrics),
         *(f"success_{c}" for c in table.combinations),
         *(f"trials_{c}" for c in table.combinations),
     ]
+    difficulty = np.column_stack(
+        [
+            normalised_difficulty(metrics.values[:, j], m.harder_when_higher)
+            for j, m in enumerate(metrics.metrics)
+        ]
+    )
     row_of = {int(m): i for i, m in enumerate(table.map_ids)}
     success, trials = table.success, table.trials
     rows = []
@@ -78,6 +86,7 @@ def write_maps_csv(
                 _fmt(metrics.mean_radius[i]),
                 _fmt(metrics.mean_speed[i]),
                 *(_fmt(v) for v in metrics.values[i]),
+                *(_fmt(v) for v in difficulty[i]),
                 *(_fmt(v) for v in success[r]),
                 *(int(v) for v in trials[r]),
             ]
@@ -184,8 +193,9 @@ def success_summary(table: SuccessTable, resamples: int = 1000, seed: int = 0) -
 
 
 def sigma_table(shares: dict[str, tuple[float, float, float]]) -> str:
-    lines = [f"{'combination':<32} {'1 sigma':>8} {'2 sigma':>8} {'3 sigma':>8}"]
-    lines.append(f"{'(Gaussian)':<32} {'68.0%':>8} {'95.0%':>8} {'99.7%':>8}")
+    width = max([32, *(len(name) + 1 for name in shares)])
+    lines = [f"{'combination':<{width}} {'1 sigma':>8} {'2 sigma':>8} {'3 sigma':>8}"]
+    lines.append(f"{'(Gaussian)':<{width}} {'68.0%':>8} {'95.0%':>8} {'99.7%':>8}")
     for name, (a, b, c) in shares.items():
-        lines.append(f"{name:<32} {a:>8.1%} {b:>8.1%} {c:>8.1%}")
+        lines.append(f"{name:<{width}} {a:>8.1%} {b:>8.1%} {c:>8.1%}")
     return "\n".join(lines)

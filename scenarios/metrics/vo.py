@@ -48,8 +48,9 @@ def feasible_share(
 ) -> np.ndarray:
     """For each sample (S, 2), the share of candidate `velocities` (V, 2) outside every VO.
 
-    v is inside B's cone iff rel . w >= |rel| sqrt(|w|^2 - R^2), with rel = v - v_B,
+    v is inside B's cone iff rel/|rel| . w >= sqrt(|w|^2 - R^2), with rel = v - v_B,
     w = p_B - p_A and R = r_B + r_A: the angle between rel and w is at most asin(R / |w|).
+    A zero relative velocity never closes the gap, so it is outside the cone.
     """
     if not len(radii):
         return np.ones(len(samples))
@@ -59,10 +60,12 @@ def feasible_share(
     overlapping = (d2 < reach2).any(axis=0)  # (S,)
     cos_term = np.sqrt(np.maximum(d2 - reach2, 0.0))  # (N, S) = |w| cos(half angle)
     rel = velocities[None, :, :] - obstacle_velocities[:, None, :]  # (N, V, 2)
-    rel_norm = np.linalg.norm(rel, axis=-1)  # (N, V)
-    dots = np.matmul(w, rel.transpose(0, 2, 1))  # (N, S, V)
-    inside = dots >= cos_term[:, :, None] * rel_norm[:, None, :]
-    blocked = inside.any(axis=0)  # (S, V)
+    norm = np.linalg.norm(rel, axis=-1, keepdims=True)
+    unit = np.divide(rel, norm, out=np.zeros_like(rel), where=norm > 0)
+    moving = norm[:, :, 0] > 0
+    blocked = np.zeros((len(samples), len(velocities)), dtype=bool)
+    for n in range(len(radii)):  # one (S, V) slab per obstacle stays in cache
+        blocked |= ((w[n] @ unit[n].T) >= cos_term[n][:, None]) & moving[n]
     share = 1.0 - blocked.mean(axis=1)
     return np.where(overlapping, 0.0, share)
 

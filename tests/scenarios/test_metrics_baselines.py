@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from scenarios.datasets import expand_maps, load_dataset
 from scenarios.metrics import all_metrics, get_metric
 from scenarios.metrics.base import MapView
 from scenarios.metrics.density import obstacle_density
 from scenarios.metrics.global_survivability import global_survivability, group_survival
+from scenarios.metrics.table import compute_map_metrics
 from scenarios.metrics.traversability import (
     dynamic_traversability,
     occupancy_at,
@@ -129,3 +132,14 @@ def test_registry_lists_every_metric_once_in_table_order() -> None:
     assert not get_metric("survivability").harder_when_higher
     with pytest.raises(KeyError):
         get_metric("nope")
+
+
+def test_metric_table_is_bit_identical_between_runs() -> None:
+    dataset = load_dataset(Path(__file__).resolve().parents[2] / "scenarios" / "quick.yaml")
+    maps = expand_maps(dataset)
+    first, second = compute_map_metrics(maps), compute_map_metrics(maps)
+    np.testing.assert_array_equal(first.values, second.values)
+    assert first.values.shape == (4, len(all_metrics()))
+    # More and faster obstacles: lower survivability (maps are count x speed, speed fastest).
+    s = first.column("survivability")
+    assert s[0] > s[1] and s[0] > s[2] > s[3]
