@@ -1,0 +1,62 @@
+"""`swerve run DATASET.yaml --out DIR`: a batch of real flights."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+
+def add_parsers(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "run",
+        help="fly every trial of a dataset (sitl --lockstep + fly pairs), results to DIR",
+        description="Fly every trial of a dataset through the real MAVLink/Zenoh pipeline: "
+        "each worker keeps one `swerve sitl --lockstep` + autonomy pair and resets it per "
+        "trial. Results go to DIR/flights.sqlite (the record, one transaction per flight), "
+        "DIR/flights.csv and DIR/logs/*.mcap.",
+    )
+    p.add_argument("dataset", metavar="DATASET.yaml", type=Path)
+    p.add_argument("--out", metavar="DIR", type=Path, required=True, help="output directory")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="local sitl+fly pairs (default: the number of cores)",
+    )
+    p.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="run on a Ray cluster instead (`auto`, `ray://host:10001`, or `local`)",
+    )
+    p.add_argument(
+        "--resume", action="store_true", help="finish a stopped batch: fly only missing trials"
+    )
+    p.add_argument(
+        "--first-instance",
+        type=int,
+        default=40,
+        help="SITL instance of the first worker; worker k uses instance +k (ports, namespace)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from scenarios.runner.batch import BatchOptions, run_batch
+
+    summary = run_batch(
+        BatchOptions(
+            dataset=args.dataset,
+            out=args.out,
+            workers=args.workers,
+            ray_address=args.ray,
+            resume=args.resume,
+            first_instance=args.first_instance,
+            progress=not args.quiet,
+        )
+    )
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(summary.outcomes.items())) or "nothing new"
+    state = "interrupted" if summary.interrupted else "done"
+    print(f"run: {state}: flew {summary.flown} this time ({counts}); results in {summary.csv}")
+    return 130 if summary.interrupted else 0

@@ -1,0 +1,88 @@
+"""Run a batch on local processes: one long-lived flight worker per process.
+
+Each worker process owns one sitl + fly pair (its own instance number, so its own ports and
+Zenoh namespace) and flies the tasks it is handed one after another, resetting the pair
+between flights. The parent is the only writer of the store.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import queue
+import signal
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+from scenarios.runner.plan import FlightTask
+from scenarios.runner.store import FlightRow
+from scenarios.runner.worker import FlightWorker
+
+
+def _exit_on_sigterm(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)
+
+
+def _worker_main(instance: int, directory: str, tasks: mp.Queue, results: mp.Queue) -> None:
+    # Ctrl-C goes to the parent, which stops the workers; SIGTERM unwinds so children die too.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
+    with FlightWorker(instance, Path(directory)) as worker:
+        while True:
+            task = tasks.get()
+            if task is None:
+                return
+            results.put(worker.run(task))
+
+
+def run_local(
+    tasks: Sequence[FlightTask],
+    directory: Path,
+    workers: int,
+    first_instance: int,
+) -> Iterator[FlightRow]:
+    """Fly `tasks` on `workers` processes, yielding rows as flights finish."""
+    if not tasks:
+        return
+    ctx = mp.get_context("spawn")
+    task_q: mp.Queue = ctx.Queue()
+    result_q: mp.Queue = ctx.Queue()
+    workers = max(1, min(workers, len(tasks)))
+    procs = [
+        ctx.Process(
+            target=_worker_main,
+            args=(first_instance + i, str(directory), task_q, result_q),
+            name=f"swerve-worker-{i}",
+            daemon=False,
+        )
+        for i in range(workers)
+    ]
+    for task in tasks:
+        task_q.put(task)
+    for _ in procs:
+        task_q.put(None)
+    for p in procs:
+        p.start()
+    try:
+        remaining = len(tasks)
+        while remaining:
+            try:
+                row = result_q.get(timeout=1.0)
+            except queue.Empty:
+                if not any(p.is_alive() for p in procs):
+                    raise RuntimeError("every flight worker died") from None
+                continue
+            remaining -= 1
+            yield row
+    finally:
+        _stop(procs)
+
+
+def _stop(procs: list, grace: float = 10.0) -> None:
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(grace)
+        if p.is_alive():
+            p.kill()
+            p.join()
