@@ -1,12 +1,13 @@
 # Dataset II, type 1 (supplementary section IV.A): 45 maps, obstacle count in {10, 20, 30},
-# size in {0.5, 1.0, 1.5} m, each obstacle's speed drawn uniformly from [2, 6] m/s.
+# size in {0.5, 1.0, 1.5} m, each obstacle moving at its own speed drawn uniformly from
+# [2, 6] m/s along its own random heading (as the reference code of the paper does).
 name: dataset2_speeds
 base:
   seed: 1000
   map: {size: [50.0, 50.0], resolution: 1.0, walls: true}
   obstacles:
     motion: constant_velocity
-    random: {radius_jitter: 0.2, heading: spread, clearance: 8.0, speed_range: [2.0, 6.0]}
+    random: {radius_jitter: 0.2, heading: random, clearance: 8.0, speed_range: [2.0, 6.0]}
   vehicle: {start: [4.0, 4.0], radius: 1.0, max_accel: 4.0, max_yaw_rate: 1.4, altitude: 3.0}
   sensor: {fov_deg: 90.0, range: 8.0, rays: 50, noise: 0.0}
   run: {timeout: 80.0, goal_tolerance: 1.0, dt: 0.1}

@@ -25,7 +25,7 @@ from typing import Any, NoReturn
 import numpy as np
 import yaml
 
-from bridge.config import ConfigError, build
+from bridge.config import ConfigError, build, to_plain
 from sitl.motion import ObstacleState
 from sitl.obstacles import generate_obstacles
 from sitl.scenario import (
@@ -115,6 +115,17 @@ class Trial:
 def combination_label(combination: Combination) -> str:
     """`gaze+planner`, the paper's way of naming a combination (e.g. fullrange+mpc)."""
     return f"{combination.gaze}+{combination.planner}"
+
+
+def dataset_fingerprint(dataset: Dataset) -> dict:
+    """Everything that decides which flights a dataset holds, as plain data (not the path).
+
+    Two files with equal fingerprints expand to the same maps and trials, so a batch store
+    can refuse to mix results of different datasets.
+    """
+    plain = to_plain(dataset)
+    plain.pop("source")
+    return plain
 
 
 # ---- parsing -------------------------------------------------------------------------------

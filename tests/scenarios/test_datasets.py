@@ -10,6 +10,7 @@ import yaml
 
 from bridge.config import ConfigError
 from scenarios.datasets import (
+    dataset_fingerprint,
     expand_maps,
     expand_trials,
     frozen_obstacles,
@@ -152,3 +153,11 @@ def test_unreadable_and_invalid_files(tmp_path: Path) -> None:
     good = tmp_path / "good.yaml"
     good.write_text(yaml.safe_dump(_data(name=None) | {"name": "good"}))
     assert load_dataset(good).name == "good"
+
+
+def test_fingerprint_changes_with_what_decides_the_flights() -> None:
+    a = dataset_fingerprint(parse_dataset(_data(), "a.yaml"))
+    assert a == dataset_fingerprint(parse_dataset(_data(), "elsewhere/b.yaml"))
+    assert yaml.safe_load(yaml.safe_dump(a)) == a  # plain data
+    changed = _data(trials={"start_goal": "grid3x3", "max_speed": [2.0], "per_map": 10})
+    assert dataset_fingerprint(parse_dataset(changed, "a.yaml")) != a
