@@ -22,6 +22,8 @@ from sitl.control import Setpoint
 Vec3 = tuple[float, float, float]
 NAN = math.nan
 ALT_ACCEPT = 0.3  # m, vertical acceptance for takeoff and RTL legs (PX4: NAV_MC_ALT_RAD)
+TAKEOFF_DECEL = 1.0  # m/s^2, slow-down of the climb target before the takeoff altitude
+TAKEOFF_LEAD = 0.3  # m, how far the climb target may lead the vehicle
 
 
 @dataclass(frozen=True)
@@ -61,9 +63,11 @@ class Takeoff:
     def step(self, i: NavInput, dt: float) -> NavOutput:
         if not i.can_climb:
             return NavOutput(None)
-        speed = i.params.MPC_TKO_SPEED
-        if self.z_sp > self.target_z:
-            self.z_sp = max(self.z_sp - speed * dt, self.target_z)
+        # The climb target moves up at MPC_TKO_SPEED, slowing down before the top so the
+        # vehicle arrives without overshoot, and never runs far ahead of the vehicle.
+        remaining = self.z_sp - self.target_z
+        speed = min(i.params.MPC_TKO_SPEED, math.sqrt(2.0 * TAKEOFF_DECEL * max(remaining, 0.0)))
+        self.z_sp = max(self.z_sp - speed * dt, self.target_z, i.position[2] - TAKEOFF_LEAD)
         climbing = self.z_sp > self.target_z
         sp = Setpoint(
             position=(self.start[0], self.start[1], self.z_sp),

@@ -1,0 +1,173 @@
+"""The autopilot flying the real physics in process: arming, takeoff, land, failsafes."""
+
+from __future__ import annotations
+
+import math
+
+from ap_harness import Harness
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl.autopilot import modes
+from sitl.autopilot.commander import BOOT_TIME
+
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+REJECTED = mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+VELOCITY_MASK = 0x09C7
+POSITION_MASK = 0x09F8
+
+
+def _airborne(h: Harness, altitude: float | None = None) -> None:
+    h.run(BOOT_TIME + 0.1)
+    if altitude is not None:
+        h.ap.params.set("MIS_TAKEOFF_ALT", altitude)
+    assert h.command(ARM, 1) == ACCEPTED
+    assert h.command(mavlink.MAV_CMD_NAV_TAKEOFF) == ACCEPTED
+    assert h.ap.commander.mode == modes.TAKEOFF
+    assert h.run(15.0, until=lambda: h.ap.commander.mode == modes.LOITER)
+
+
+def test_arming_is_refused_until_healthy_and_disarm_in_air(harness: Harness) -> None:
+    h = harness
+    assert h.command(ARM, 1) == REJECTED
+    assert (2, "Arming denied: estimator not ready") in h.ap.commander.texts
+    _airborne(h)
+    assert h.command(ARM, 0) == REJECTED  # in the air
+    assert (2, "Disarming denied: not landed") in h.ap.commander.texts
+    assert h.ap.commander.armed
+    assert h.command(ARM, 0, 21196) == ACCEPTED  # forced
+    assert not h.ap.commander.armed
+
+
+def test_takeoff_climbs_to_mis_takeoff_alt_then_holds(harness: Harness) -> None:
+    h = harness
+    _airborne(h, altitude=4.0)
+    h.run(3.0)
+    assert h.ap.commander.mode == modes.LOITER
+    assert abs(-h.state.position[2] - 4.0) < 0.15
+    assert math.hypot(*h.state.position[:2]) < 0.2
+    assert "Takeoff detected" in h.texts
+    assert h.ap.commander.landed_state == mavlink.MAV_LANDED_STATE_IN_AIR
+
+
+def test_climb_rate_follows_mpc_tko_speed() -> None:
+    rates = []
+    for speed in (0.8, 2.0):
+        h = Harness()
+        h.ap.params.set("MPC_TKO_SPEED", speed)
+        h.ap.params.set("MIS_TAKEOFF_ALT", 6.0)
+        h.run(BOOT_TIME + 0.1)
+        h.command(ARM, 1)
+        h.command(mavlink.MAV_CMD_NAV_TAKEOFF)
+        h.run(1.0 + 1.5)  # spool-up, then climb
+        rates.append(-h.state.velocity[2])
+    assert abs(rates[0] - 0.8) < 0.15 and abs(rates[1] - 2.0) < 0.3
+
+
+def test_land_detects_touchdown_and_disarms_after_com_disarm_land(harness: Harness) -> None:
+    h = harness
+    _airborne(h)
+    h.ap.params.set("MPC_LAND_SPEED", 1.0)
+    assert h.command(mavlink.MAV_CMD_NAV_LAND) == ACCEPTED
+    h.run(1.5)
+    assert abs(h.state.velocity[2] - 1.0) < 0.1  # descending at MPC_LAND_SPEED
+    assert h.ap.commander.landed_state == mavlink.MAV_LANDED_STATE_LANDING
+    assert h.run(10.0, until=lambda: h.ap.commander.landed)
+    landed_at = h.now
+    assert h.run(5.0, until=lambda: not h.ap.commander.armed)
+    assert 1.9 <= h.now - landed_at <= 2.1  # COM_DISARM_LAND = 2 s
+    assert "Landing detected" in h.texts
+
+
+def test_preflight_auto_disarm(harness: Harness) -> None:
+    h = harness
+    h.ap.params.set("COM_DISARM_PRFLT", 3.0)
+    h.run(BOOT_TIME + 0.1)
+    h.command(ARM, 1)
+    armed_at = h.now
+    assert h.run(10.0, until=lambda: not h.ap.commander.armed)
+    assert abs(h.now - armed_at - 3.0) < 0.05
+
+
+def _offboard(h: Harness) -> None:
+    _airborne(h)
+    h.setpoint(VELOCITY_MASK, vel=(0.0, 0.0, 0.0))
+    assert h.set_mode(6) == ACCEPTED
+    assert h.ap.commander.mode == modes.OFFBOARD
+
+
+def test_offboard_needs_setpoints_and_follows_velocity_with_yaw(harness: Harness) -> None:
+    h = harness
+    _airborne(h)
+    assert h.set_mode(6) == REJECTED  # no setpoint stream yet
+    h.setpoint(VELOCITY_MASK, vel=(0.0, 0.0, 0.0))
+    assert h.set_mode(6) == ACCEPTED
+    for _ in range(30):  # 3 s at 10 Hz: 2 m/s east, facing east
+        h.setpoint(0x05C7 & ~0x400, vel=(0.0, 2.0, 0.0), yaw=math.pi / 2)
+        h.run(0.1)
+    assert abs(h.state.velocity[1] - 2.0) < 0.15 and abs(h.state.velocity[0]) < 0.15
+    assert abs(h.state.yaw - math.pi / 2) < 0.05
+
+
+def test_mpc_xy_vel_max_caps_offboard_speed(harness: Harness) -> None:
+    h = harness
+    _offboard(h)
+    h.ap.params.set("MPC_XY_VEL_MAX", 1.5)
+    for _ in range(40):
+        h.setpoint(VELOCITY_MASK, vel=(5.0, 0.0, 0.0))
+        h.run(0.1)
+    assert abs(math.hypot(*h.state.velocity[:2]) - 1.5) < 0.1
+
+
+def test_offboard_loss_failsafe_lands_in_time(harness: Harness) -> None:
+    h = harness
+    _offboard(h)
+    last = h.now
+    assert h.run(3.0, until=lambda: h.ap.commander.failsafe is not None)
+    assert 1.0 < h.now - last <= 1.0 + 0.1 + 0.03  # COM_OF_LOSS_T + a control period
+    assert any(t.startswith("Failsafe activated") for t in h.texts)
+    assert h.ap.commander.mode == modes.LAND  # PX4's default with no RC: descend and land
+    assert h.run(15.0, until=lambda: not h.ap.commander.armed)
+    assert h.ap.commander.mode == modes.OFFBOARD  # PX4 shows OFFBOARD again after disarm
+
+
+def test_offboard_loss_with_com_obl_rc_act_5_holds(harness: Harness) -> None:
+    h = harness
+    h.ap.params.set("COM_OBL_RC_ACT", 5)
+    _offboard(h)
+    h.run(2.0)
+    assert h.ap.commander.mode == modes.LOITER
+    z = h.state.position[2]
+    h.run(2.0)
+    assert abs(h.state.position[2] - z) < 0.1 and h.ap.commander.armed
+
+
+def test_rtl_returns_home_and_lands(harness: Harness) -> None:
+    h = harness
+    h.ap.params.set("RTL_RETURN_ALT", 5.0)
+    h.ap.params.set("RTL_DESCEND_ALT", 3.0)
+    _offboard(h)
+    for _ in range(40):
+        h.setpoint(POSITION_MASK, pos=(6.0, 0.0, -2.5))
+        h.run(0.1)
+    assert h.command(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH) == ACCEPTED
+    assert h.run(40.0, until=lambda: not h.ap.commander.armed)
+    assert math.hypot(*h.state.position[:2]) < 1.0
+
+
+def test_commands_px4_answers(harness: Harness) -> None:
+    h = harness
+    assert h.command(31999) == mavlink.MAV_RESULT_UNSUPPORTED
+    req = mavlink.MAV_CMD_REQUEST_MESSAGE
+    assert h.command(req, 4242) == mavlink.MAV_RESULT_DENIED
+    replies = h.send(mavlink.MAVLink_command_long_message(1, 1, req, 0, 148, 0, 0, 0, 0, 0, 0))
+    assert [r.get_type() for r in replies] == ["AUTOPILOT_VERSION", "COMMAND_ACK"]
+    assert replies[0].capabilities == 0xE8FF
+    interval = mavlink.MAV_CMD_SET_MESSAGE_INTERVAL
+    assert h.command(interval, 0, 100000) == mavlink.MAV_RESULT_FAILED  # HEARTBEAT
+    assert h.command(interval, 30, 500000) == ACCEPTED
+    assert h.ap.streams[0].interval_us("ATTITUDE") == 500000
+    assert h.ap.streams[1].interval_us("ATTITUDE") != 500000  # per link
+    # A command for another system gets no answer.
+    other = mavlink.MAVLink_command_long_message(7, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    assert h.send(other) == []
