@@ -54,7 +54,9 @@ def run_metrics(options: MetricsOptions) -> str:
         )
     dataset = load_dataset(dataset_path)
     labels = [combination_label(c) for c in dataset.combinations]
-    table = success_table(read_csv(directory / CSV_NAME), labels).complete()
+    everything = success_table(read_csv(directory / CSV_NAME), labels)
+    table = everything.complete()
+    left_out = len(everything.map_ids) - len(table.map_ids)
     if not len(table.map_ids):
         raise SwerveError(
             f"{directory / CSV_NAME}: no map has a counted flight of every combination"
@@ -85,7 +87,10 @@ def run_metrics(options: MetricsOptions) -> str:
     setup_ms = float(np.median(metrics.setup_seconds) * 1e3)
     text = [
         f"{dataset.name}: {len(specs)} maps, {int(table.trials.sum())} flights, "
-        f"{len(table.combinations)} combinations",
+        f"{len(table.combinations)} combinations"
+        + (
+            f" ({left_out} maps without a flight of every combination left out)" if left_out else ""
+        ),
         "",
         report.results_table(scores, metric_labels, ms_per_map),
         f"(time/map: each metric's own cost; + {setup_ms:.2f} ms shared obstacle generation "

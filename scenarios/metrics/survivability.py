@@ -4,7 +4,8 @@ A static MAV of the vehicle's radius sits at each sample of a regular grid (offs
 spacing 6 m; dense: 3 m). Every sample starts from the map's initial state. At steps
 k = 0, 1, ..., K-1 (K = T_max / dt) the sample is checked first (collision: centre distance
 < r_obs + r_MAV), then the obstacles move and reflect. t_i = k dt at the first colliding
-step, else T_max; S = mean t_i. Longer survival means an easier map.
+step, else T_max; S = mean t_i. Longer survival means an easier map. Samples that fall in
+a static block are left out (Dataset I maps have none).
 
 The obstacle trajectory is rolled out once; the distances of all samples x steps x obstacles
 are then one vectorised pass, separable along the two grid axes.
