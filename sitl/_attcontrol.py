@@ -22,13 +22,25 @@ from sitl._ctrl_layout import (
     C_RATE_INT,
     C_RATE_SP,
     C_THR_SP,
+    C_TILT_FF,
     C_YAW_SP,
     C_YAWRATE_FF,
+    C_ZD_PREV,
     SP_YAW,
     SP_YAWRATE,
 )
 from sitl._jit import kernel
-from sitl._quat import clamp, qcanonical, qdcm_z, qfrom_axes, qfrom_two_vectors, qmul, qyaw, wrap_pi
+from sitl._quat import (
+    clamp,
+    qcanonical,
+    qdcm_z,
+    qfrom_axes,
+    qfrom_two_vectors,
+    qmul,
+    qrotate,
+    qyaw,
+    wrap_pi,
+)
 from sitl.physics import GROUNDED, QUAT, RATE, RATE_DOT
 
 MIX = 0.7071067811865476  # PX4's normalised quad-X allocation coefficient
@@ -36,12 +48,24 @@ ROLL_SIGN = (-1.0, 1.0, 1.0, -1.0)
 PITCH_SIGN = (1.0, -1.0, 1.0, -1.0)
 YAW_SIGN = (1.0, 1.0, -1.0, -1.0)
 I_FADE_RATE = math.radians(400.0)  # rate error at which the rate integrator stops
+I_FADE_SHARE = 0.5  # ... or at this share of the axis' rate limit, if lower
+TILT_FF_TAU = 0.02  # s, low-pass on the tilt-rate feed-forward
 
 
 @kernel
 def yaw_rate_limit(mc: np.ndarray) -> float:
     """The tighter of the auto yaw-rate limit and the attitude controller's yaw-rate limit."""
     return math.radians(min(mc[P.MPC_YAWRAUTO_MAX], mc[P.MC_YAWRATE_MAX]))
+
+
+@kernel
+def rate_limits(mc: np.ndarray) -> tuple[float, float, float]:
+    """Body-rate limits, rad/s: MC_ROLLRATE_MAX, MC_PITCHRATE_MAX and the yaw-rate limit."""
+    return (
+        math.radians(mc[P.MC_ROLLRATE_MAX]),
+        math.radians(mc[P.MC_PITCHRATE_MAX]),
+        yaw_rate_limit(mc),
+    )
 
 
 @kernel
@@ -91,7 +115,26 @@ def thrust_to_attitude(c: np.ndarray) -> float:
 
 
 @kernel
-def attitude_control(x: np.ndarray, c: np.ndarray, mc: np.ndarray) -> None:
+def tilt_rate_feedforward(x: np.ndarray, c: np.ndarray, mc: np.ndarray, dt: float):
+    """Body rates that turn the thrust axis as fast as its setpoint turns (low-passed)."""
+    zx, zy, zz = qdcm_z(c[C_ATT_SP], c[C_ATT_SP + 1], c[C_ATT_SP + 2], c[C_ATT_SP + 3])
+    px, py, pz = c[C_ZD_PREV], c[C_ZD_PREV + 1], c[C_ZD_PREV + 2]
+    if not math.isfinite(px):
+        px, py, pz = zx, zy, zz
+    c[C_ZD_PREV], c[C_ZD_PREV + 1], c[C_ZD_PREV + 2] = zx, zy, zz
+    dx, dy, dz = (zx - px) / dt, (zy - py) / dt, (zz - pz) / dt
+    w = (zy * dz - zz * dy, zz * dx - zx * dz, zx * dy - zy * dx)  # z x dz/dt
+    alpha = dt / (TILT_FF_TAU + dt)
+    for i in range(3):
+        c[C_TILT_FF + i] += alpha * (w[i] - c[C_TILT_FF + i])
+    k = mc[P.SWV_ATT_FF]
+    qw, qx, qy, qz = x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3]
+    bx, by, bz = qrotate(qw, -qx, -qy, -qz, c[C_TILT_FF], c[C_TILT_FF + 1], c[C_TILT_FF + 2])
+    return k * bx, k * by, k * bz
+
+
+@kernel
+def attitude_control(x: np.ndarray, c: np.ndarray, mc: np.ndarray, dt: float) -> None:
     """AttitudeControl::update: body-rate setpoint from attitude error, yaw de-weighted."""
     qw, qx, qy, qz = x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3]
     dw, dx, dy, dz = c[C_ATT_SP], c[C_ATT_SP + 1], c[C_ATT_SP + 2], c[C_ATT_SP + 3]
@@ -118,17 +161,18 @@ def attitude_control(x: np.ndarray, c: np.ndarray, mc: np.ndarray) -> None:
     # yaw-rate feed-forward about the world vertical, expressed in the body frame
     ff = c[C_YAWRATE_FF]
     up = (2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
-    lim = (math.radians(mc[P.MC_ROLLRATE_MAX]), math.radians(mc[P.MC_PITCHRATE_MAX]))
+    tilt = tilt_rate_feedforward(x, c, mc, dt)
+    lims = rate_limits(mc)
     for i in range(3):
-        r = gains[i] * err[i] + ff * up[i]
-        li = lim[i] if i < 2 else yaw_rate_limit(mc)
-        c[C_RATE_SP + i] = clamp(r, -li, li)
+        r = gains[i] * err[i] + ff * up[i] + tilt[i]
+        c[C_RATE_SP + i] = clamp(r, -lims[i], lims[i])
 
 
 @kernel
 def rate_control(x: np.ndarray, c: np.ndarray, mc: np.ndarray, dt: float) -> tuple:
     """RateControl::update: normalised roll, pitch, yaw torques from the body-rate error."""
     out = np.zeros(3)
+    lims = rate_limits(mc)
     for i in range(3):
         base = P.MC_ROLLRATE_P + P.MC_RATE_BLOCK * i
         kp, ki, kd = mc[base], mc[base + 1], mc[base + 2]
@@ -137,7 +181,9 @@ def rate_control(x: np.ndarray, c: np.ndarray, mc: np.ndarray, dt: float) -> tup
         err = rate_sp - x[RATE + i]
         out[i] = k * kp * err + c[C_RATE_INT + i] - k * kd * x[RATE_DOT + i] + kff * rate_sp
         if x[GROUNDED] < 0.5:
-            fade = err / I_FADE_RATE
+            # PX4 fades the integrator out for large errors (400 deg/s); fading by half the
+            # rate limit as well keeps a rate step from winding it up past the limit
+            fade = err / min(I_FADE_RATE, I_FADE_SHARE * lims[i])
             fade = max(0.0, 1.0 - fade * fade)
             c[C_RATE_INT + i] = clamp(c[C_RATE_INT + i] + fade * k * ki * err * dt, -ilim, ilim)
     return out[0], out[1], out[2]
@@ -174,6 +220,6 @@ def attitude_rate_control(
     """Thrust setpoint and yaw -> motor commands (the inner loops, run every physics step)."""
     yaw_setpoint(x, c, sp, mc, dt)
     collective = thrust_to_attitude(c)
-    attitude_control(x, c, mc)
+    attitude_control(x, c, mc, dt)
     roll, pitch, yaw = rate_control(x, c, mc, dt)
     mix(c, collective, roll, pitch, yaw)

@@ -1,8 +1,9 @@
 """Flat-array layouts shared by the jitted controller stages (setpoint and controller memory)."""
 
-# Setpoint array (local NED, NaN = not set): position, velocity, acceleration, yaw, yaw rate.
-SP_POS, SP_VEL, SP_ACC, SP_YAW, SP_YAWRATE = 0, 3, 6, 9, 10
-SP_SIZE = 11
+# Setpoint array (local NED, NaN = not set): position, velocity, acceleration, yaw, yaw rate,
+# and the age of the setpoint (s since its value last changed; advanced by the kernel).
+SP_POS, SP_VEL, SP_ACC, SP_YAW, SP_YAWRATE, SP_AGE = 0, 3, 6, 9, 10, 11
+SP_SIZE = 12
 
 # Controller memory: integrators, smoothed setpoints and the last outputs (for telemetry).
 C_VEL_INT = 0  # 3, velocity integrator (m/s^2)
@@ -15,4 +16,6 @@ C_RATE_SP = 17  # 3, body-rate setpoint
 C_ATT_SP = 20  # 4, attitude setpoint quaternion
 C_ACC_SP = 24  # 3, acceleration setpoint
 C_YAWRATE_FF = 27  # yaw-rate feed-forward of this step
-CTRL_SIZE = 28
+C_ZD_PREV = 28  # 3, thrust axis of the previous attitude setpoint (world)
+C_TILT_FF = 31  # 3, filtered rate of that axis (world, rad/s)
+CTRL_SIZE = 34

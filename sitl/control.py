@@ -13,10 +13,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sitl import params as P
 from sitl._attcontrol import attitude_rate_control
-from sitl._ctrl_layout import C_MOTOR_SP, C_VEL_SP, C_YAW_SP, CTRL_SIZE
+from sitl._ctrl_layout import (
+    C_MOTOR_SP,
+    C_VEL_SP,
+    C_YAW_SP,
+    C_ZD_PREV,
+    CTRL_SIZE,
+    SP_ACC,
+    SP_AGE,
+    SP_POS,
+    SP_VEL,
+    SP_YAW,
+    SP_YAWRATE,
+)
 from sitl._jit import kernel
 from sitl._poscontrol import position_control
+from sitl._quat import wrap_pi
 
 Vec3 = tuple[float, float, float]
 NAN3: Vec3 = (math.nan, math.nan, math.nan)
@@ -109,7 +123,7 @@ class Setpoint:
     def as_array(self) -> np.ndarray:
         """The flat float64 array the jitted controller reads."""
         return np.array(
-            (*self.position, *self.velocity, *self.acceleration, self.yaw, self.yaw_rate),
+            (*self.position, *self.velocity, *self.acceleration, self.yaw, self.yaw_rate, 0.0),
             dtype=np.float64,
         )
 
@@ -132,14 +146,40 @@ def reset_memory(c: np.ndarray) -> None:
     c[:] = 0.0
     for i in range(3):
         c[C_VEL_SP + i] = math.nan
+        c[C_ZD_PREV + i] = math.nan
     c[C_YAW_SP] = math.nan
 
 
 @kernel
+def extrapolate(sp: np.ndarray, mc: np.ndarray) -> np.ndarray:
+    """The setpoint moved along its own trajectory by its age (capped at SWV_SP_EXTRAP).
+
+    Per axis: a position with a velocity advances by v t + a t^2 / 2, a velocity with an
+    acceleration by a t, a yaw with a yaw rate by r t. Anything else is held, as PX4 does.
+    """
+    out = sp.copy()
+    t = min(sp[SP_AGE], mc[P.SWV_SP_EXTRAP])
+    if t <= 0.0:
+        return out
+    for i in range(3):
+        p, v, a = sp[SP_POS + i], sp[SP_VEL + i], sp[SP_ACC + i]
+        a = a if math.isfinite(a) else 0.0
+        if math.isfinite(p) and math.isfinite(v):
+            out[SP_POS + i] = p + v * t + 0.5 * a * t * t
+        if math.isfinite(v):
+            out[SP_VEL + i] = v + a * t
+    if math.isfinite(sp[SP_YAW]) and math.isfinite(sp[SP_YAWRATE]):
+        out[SP_YAW] = wrap_pi(sp[SP_YAW] + sp[SP_YAWRATE] * t)
+    return out
+
+
+@kernel
 def controller_step(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray, dt: float):
-    """One pass of the whole cascade: setpoint `sp` -> motor commands in `c`."""
-    position_control(x, c, sp, mc, dt)
-    attitude_rate_control(x, c, sp, mc, dt)
+    """One pass of the whole cascade: setpoint `sp` -> motor commands in `c`; ages `sp`."""
+    eff = extrapolate(sp, mc)
+    position_control(x, c, eff, mc, dt)
+    attitude_rate_control(x, c, eff, mc, dt)
+    sp[SP_AGE] += dt
 
 
 def motor_commands(c: np.ndarray) -> np.ndarray:

@@ -89,13 +89,23 @@ class McParams:
     MC_YAWRATE_P: float = bounded(0.2, ge=0)
     MC_YAWRATE_I: float = bounded(0.1, ge=0)
     MC_YAWRATE_D: float = bounded(0.0, ge=0)
-    MC_YAWRATE_FF: float = bounded(0.0, ge=0)
+    # tuned (PX4: 0): cancels the SIH_KDW yaw damping, so yaw follows the yaw-rate setpoint
+    # instead of lagging ~15 deg at 1.2 rad/s
+    MC_YAWRATE_FF: float = bounded(0.09, ge=0)
     MC_YAWRATE_K: float = bounded(1.0, ge=0)
     MC_YR_INT_LIM: float = bounded(0.3, ge=0)
     # swerve's own (PX4 has no such parameter): acceleration feed-forward per m/s of velocity
     # setpoint that cancels the airframe's linear drag (SIH_KDV / SIH_MASS), so trajectories
     # are tracked without waiting for the velocity integrator. 0 gives PX4's behaviour.
     SWV_DRAG_FF: float = bounded(1.0, ge=0)  # 1/s
+    # swerve's own: a position+velocity(+acceleration) setpoint is a sample of a trajectory;
+    # between samples it is extrapolated (constant acceleration) for at most this long, so a
+    # 10 Hz stream is followed as smoothly as a 250 Hz one. 0 holds it as PX4 does.
+    SWV_SP_EXTRAP: float = bounded(0.5, ge=0)  # s
+    # swerve's own: share of the attitude setpoint's tilt rate fed forward to the rate
+    # controller (PX4 feeds forward only the yaw rate), removing the attitude P loop's lag
+    # behind a turning thrust vector. 0 gives PX4's behaviour.
+    SWV_ATT_FF: float = bounded(1.0, ge=0)
 
 
 # Index constants into the flat array of `mc_array` (field order).
@@ -108,7 +118,7 @@ MPC_YAWRAUTO_MAX, MC_ROLL_P, MC_PITCH_P, MC_YAW_P, MC_YAW_WEIGHT = range(21, 26)
 MC_ROLLRATE_MAX, MC_PITCHRATE_MAX, MC_YAWRATE_MAX = range(26, 29)
 MC_ROLLRATE_P = 29  # then _I, _D, _FF, _K, MC_RR_INT_LIM; pitch from 35, yaw from 41
 MC_RATE_BLOCK = 6  # fields per axis in the rate-controller block
-SWV_DRAG_FF = 47
+SWV_DRAG_FF, SWV_SP_EXTRAP, SWV_ATT_FF = 47, 48, 49
 
 SIH_NAMES: tuple[str, ...] = tuple(f.name for f in fields(SihParams))
 MC_NAMES: tuple[str, ...] = tuple(f.name for f in fields(McParams))

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sitl._ctrl_layout import C_MOTOR_SP, C_YAW_SP
+from sitl._ctrl_layout import C_MOTOR_SP, C_YAW_SP, SP_AGE
 from sitl._jit import cached_entry
 from sitl._quat import qyaw
 from sitl.control import Setpoint, controller_memory, controller_step, hold, reset_memory
@@ -154,7 +154,8 @@ class Vehicle:
         """Fly `setpoint` for `duration` s (a whole number of physics steps).
 
         None holds the current target: the last full position target if there was one,
-        else the position and heading the vehicle has now.
+        else the position and heading the vehicle has now. A setpoint equal to the one in
+        force keeps its age, so a trajectory sample is extrapolated from when it first came.
         """
         n = round(duration * self.rate_hz)
         if n < 0 or abs(n - duration * self.rate_hz) > 1e-6:
@@ -162,7 +163,10 @@ class Vehicle:
                 f"duration must be a whole number of {self.dt:g} s steps, got {duration!r}"
             )
         if setpoint is not None:
-            self._sp = setpoint.as_array()
+            new = setpoint.as_array()
+            # a repeated setpoint (MAVSDK re-sends at 20 Hz) keeps its age for extrapolation
+            if not np.array_equal(new[:SP_AGE], self._sp[:SP_AGE], equal_nan=True):
+                self._sp = new
         elif not np.all(np.isfinite(self._sp[0:3])) or np.any(np.isfinite(self._sp[3:9])):
             self._sp = hold(self._position(), self._yaw()).as_array()
         _run(self._x, self._c, self._sp, self._air, self._mc_arr, self.dt, n, self._armed)
