@@ -112,9 +112,13 @@ class Trial:
     gaze: str
 
 
-def combination_label(combination: Combination) -> str:
+def combination_name(planner: str, gaze: str) -> str:
     """`gaze+planner`, the paper's way of naming a combination (e.g. fullrange+mpc)."""
-    return f"{combination.gaze}+{combination.planner}"
+    return f"{gaze}+{planner}"
+
+
+def combination_label(combination: Combination) -> str:
+    return combination_name(combination.planner, combination.gaze)
 
 
 def dataset_fingerprint(dataset: Dataset) -> dict:

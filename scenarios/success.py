@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bridge.errors import SwerveError
+from scenarios.datasets import combination_name as label
 from scenarios.runner.store import OUTCOMES, FlightRow
 
 
@@ -46,10 +47,6 @@ class SuccessTable:
         """(J,) share of counted flights with this outcome, over all maps."""
         counts = self.outcomes[:, :, OUTCOMES.index(outcome)].sum(axis=0)
         return counts / np.maximum(self.trials.sum(axis=0), 1)
-
-
-def label(planner: str, gaze: str) -> str:
-    return f"{gaze}+{planner}"
 
 
 def success_table(
