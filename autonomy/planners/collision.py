@@ -1,0 +1,63 @@
+"""Collision checks shared by the planners (eqs. 7-8 of the supplementary material).
+
+A sampled path is safe when, at every sample time, its disc keeps clear of every track's
+constant-velocity prediction (eq. 7) and overlaps no occupied grid cell (eq. 8). Checks are
+vectorised over a batch of candidate paths sampled at the same times.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from autonomy.mapping.grid import OccupancyGrid
+from autonomy.mapping.tracker import Tracks
+
+
+def static_hits(grid: OccupancyGrid, points: np.ndarray, radius: float) -> np.ndarray:
+    """(B, K) mask of samples of paths (B, K, 2) whose disc touches an occupied cell."""
+    b, k, _ = points.shape
+    return grid.disc_hits_static(points.reshape(-1, 2), radius).reshape(b, k)
+
+
+def dynamic_gaps(
+    tracks: Tracks, points: np.ndarray, times: np.ndarray, radius: float
+) -> np.ndarray:
+    """(B, K) smallest surface gap between each path sample and the predicted tracks."""
+    b, k, _ = points.shape
+    if not len(tracks):
+        return np.full((b, k), np.inf)
+    predicted = tracks.predict(times)  # (K, N, 2)
+    diff = points[:, :, None, :] - predicted[None, :, :, :]
+    dist = np.sqrt(np.einsum("bkni,bkni->bkn", diff, diff))
+    return (dist - tracks.radii[None, None, :] - radius).min(axis=2)
+
+
+def unsafe_samples(
+    grid: OccupancyGrid,
+    tracks: Tracks,
+    points: np.ndarray,
+    times: np.ndarray,
+    radius: float,
+    margin: float,
+    horizon: float = np.inf,
+) -> np.ndarray:
+    """(B, K) mask of unsafe samples; dynamic checks stop `horizon` seconds after the tracks."""
+    unsafe = static_hits(grid, points, radius)
+    near = times - tracks.stamp <= horizon
+    if near.any() and len(tracks):
+        gaps = dynamic_gaps(tracks, points[:, near], times[near], radius)
+        unsafe[:, near] |= gaps < margin
+    return unsafe
+
+
+def paths_safe(
+    grid: OccupancyGrid,
+    tracks: Tracks,
+    points: np.ndarray,
+    times: np.ndarray,
+    radius: float,
+    margin: float,
+    horizon: float = np.inf,
+) -> np.ndarray:
+    """(B,) which candidate paths are collision-free at every sample."""
+    return ~unsafe_samples(grid, tracks, points, times, radius, margin, horizon).any(axis=1)
