@@ -12,6 +12,7 @@ import numpy as np
 
 from benchmarks.timing import summary_ms
 from scenarios.datasets import expand_maps, load_dataset
+from scenarios.evaluation import noise_ceiling
 from scenarios.metrics.base import MapView
 from scenarios.metrics.survivability import DENSE, SPARSE, survivability
 from scenarios.metrics.table import compute_map_metrics
@@ -60,6 +61,13 @@ def main() -> None:
     print(f"survivability range {s.min():.2f} .. {s.max():.2f} s (paper: 1.73 .. 10.64 s)")
     print("fit on the settings:", _linear_fit(maps, s))
     print("  (paper: D ~ -6.01 + 0.226 N + 2.65 r + 1.10 v, R^2 0.95)")
+    # If success probability were exactly a logistic of survivability (three planners of
+    # different skill), how well could a batch with n trials per map per planner score it?
+    p = 1.0 / (1.0 + np.exp(-(-3.0 + 0.6 * s)))
+    probability = np.column_stack([np.clip(p * f, 0.0, 1.0) for f in (1.15, 1.0, 0.8)])
+    ceilings = [(n, *noise_ceiling(s, False, probability, n)) for n in (12, 24, 48, 72, 216)]
+    print("trials needed: SRCC / CV of a perfect metric under binomial noise, by trials/map:")
+    print("  " + "   ".join(f"{n}: {r:.3f} / {c:.3f}" for n, r, c in ceilings))
 
 
 if __name__ == "__main__":

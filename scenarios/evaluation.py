@@ -206,3 +206,27 @@ def sigma_shares(
         within = residual == 0
         return (float(within.mean()),) * 3
     return tuple(float(np.mean(residual <= k * curve.sigma)) for k in (1, 2, 3))  # type: ignore[return-value]
+
+
+def noise_ceiling(
+    values: np.ndarray,
+    harder_when_higher: bool,
+    probability: np.ndarray,
+    trials: int,
+    repeats: int = 5,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """Mean SRCC and CV a metric would score if `probability` (maps x planners) were each
+    map's true success probability and every map had `trials` flights per planner.
+
+    Binomial sampling alone keeps a perfect metric below SRCC 1 and above CV 0: this says
+    how many trials per map a batch needs before a target such as SRCC >= 0.9 is reachable.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(repeats):
+        success = rng.binomial(trials, probability) / trials
+        score = score_metric("ceiling", values, harder_when_higher, success, resamples=0)
+        out.append((score.srcc_mean, score.cv_mean))
+    srcc, cv = np.nanmean(np.array(out), axis=0)
+    return float(srcc), float(cv)

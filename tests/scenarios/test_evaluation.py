@@ -10,6 +10,7 @@ from scenarios.evaluation import (
     cv_values,
     difficulty_groups,
     fit_success_curve,
+    noise_ceiling,
     normalised_difficulty,
     score_metric,
     sigma_shares,
@@ -101,3 +102,11 @@ def test_success_curve_recovers_a_logistic_and_its_sigma_shares() -> None:
     assert within[0] == pytest.approx(0.68, abs=0.06) and within[1] == pytest.approx(0.95, abs=0.03)
     far = sigma_shares(curve, s, y + 0.5)
     assert far[2] < 0.05
+
+
+def test_noise_ceiling_rises_with_trials_per_map() -> None:
+    s = np.linspace(2.0, 11.0, 60)
+    probability = np.column_stack([1.0 / (1.0 + np.exp(-(-3.0 + 0.6 * s)))] * 2)
+    few, many = noise_ceiling(s, False, probability, 6), noise_ceiling(s, False, probability, 5000)
+    assert few[0] < many[0] and many[0] > 0.98
+    assert few[1] > many[1]
