@@ -17,6 +17,7 @@ errors name the file, the key and the value in one line. Expansion is determinis
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
@@ -350,10 +351,15 @@ def frozen_obstacles(scenario: Scenario, state: ObstacleState | None = None) -> 
     return dataclasses.replace(scenario, obstacles=obstacles)
 
 
+@functools.lru_cache(maxsize=256)
+def _frozen_map(scenario: Scenario) -> Scenario:
+    return frozen_obstacles(scenario)
+
+
 def trial_scenario(spec: MapSpec, trial: Trial) -> Scenario:
     """The scenario one flight runs: the map's obstacles, the trial's start, goal, speed and
-    planner combination."""
-    scenario = frozen_obstacles(spec.scenario)
+    planner combination. Obstacles are generated once per map (cached), not per trial."""
+    scenario = _frozen_map(spec.scenario)
     vehicle = dataclasses.replace(
         scenario.vehicle, start=trial.start, goal=trial.goal, max_speed=trial.max_speed
     )
