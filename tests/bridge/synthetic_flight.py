@@ -63,6 +63,7 @@ class FlightScript:
     control_dt: float = 0.05
     gap: tuple[float, float] | None = None
     duration: float | None = None
+    deadlock_at: float | None = None  # the planner gives up (and the vehicle stops) from then
 
 
 @dataclass
@@ -112,7 +113,8 @@ def fly(
             nav = NAVIGATION_STATE_OFFBOARD
             emit(VEHICLE_COMMAND, VehicleCommand(timestamp=t_us, command=176, param1=1, param2=6))
         flying = nav == NAVIGATION_STATE_OFFBOARD
-        velocity = heading * script.speed if flying else np.zeros(2)
+        stuck = script.deadlock_at is not None and t >= script.deadlock_at - 1e-9
+        velocity = heading * script.speed if flying and not stuck else np.zeros(2)
         if k % sensor_every == 0:
             pose = Pose(t, xy[0] - start[0], xy[1] - start[1], yaw, *velocity, 0.0, altitude)
             events = contacts.update(world, (float(xy[0]), float(xy[1])), t)
@@ -140,7 +142,11 @@ def fly(
                 PLAN,
                 Plan(
                     stamp=t,
-                    status="goal_reached" if nav == NAVIGATION_STATE_AUTO_LOITER else "ok",
+                    status="deadlock"
+                    if stuck
+                    else "goal_reached"
+                    if nav == NAVIGATION_STATE_AUTO_LOITER
+                    else "ok",
                     times=t + horizon,
                     positions=xy + np.outer(horizon, velocity),
                     velocities=np.tile(velocity, (10, 1)),

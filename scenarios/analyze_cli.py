@@ -1,0 +1,56 @@
+"""`swerve analyze FLIGHT.mcap [--plot out.png] [--json] [--recover]`."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_parsers(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "analyze",
+        help="outcome and statistics of one logged flight",
+        description="Recompute a flight's outcome, flight time, path length, clearance, time "
+        "in each mode, setpoint rate and gaps, tracking error, planner cycle times and "
+        "field-of-view coverage from its MCAP log alone.",
+    )
+    parser.add_argument("flight", type=Path, help="the flight log (.mcap)")
+    parser.add_argument("--plot", type=Path, metavar="PNG", help="write a picture of the flight")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument(
+        "--recover",
+        action="store_true",
+        help="salvage a log cut short (SIGKILL, crash) into FLIGHT.recovered.mcap first",
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+
+    from scenarios.analyze import analyze, format_report
+    from scenarios.flight_log import load_flight
+
+    path: Path = args.flight
+    if args.recover:
+        from bridge.recover import recover
+
+        target = path.with_name(path.stem + ".recovered.mcap")
+        result = recover(path, target)
+        state = "was complete" if result.complete else "was cut short"
+        print(
+            f"analyze: {path} {state}; {result.messages} messages on {result.channels} "
+            f"channels saved to {target}",
+            file=sys.stderr,
+        )
+        path = target
+    log = load_flight(path)
+    report = analyze(log)
+    print(report.to_json() if args.json else format_report(report))
+    if args.plot is not None:
+        from scenarios.analyze_plot import plot_flight
+
+        plot_flight(log, report, args.plot)
+        if not args.json:
+            print(f"{'plot':<16}  {args.plot}")
+    return 0

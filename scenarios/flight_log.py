@@ -1,0 +1,281 @@
+"""A recorded flight, read back from its MCAP file into time-ordered NumPy arrays.
+
+Only what `swerve analyze` needs is decoded: ground truth, the scenario, flight modes
+(`fmu/out/vehicle_status`, or the autopilot's HEARTBEATs in `/mavlink`), setpoints
+(`fmu/in/trajectory_setpoint`, or SET_POSITION_TARGET_LOCAL_NED frames), odometry and
+plans. Every problem with the file is a one-line `SwerveError` naming the file.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.reader import make_reader
+
+from autonomy.link.base import px4_mode_name
+from bridge.channels import (
+    FORMAT_VERSION,
+    MAVLINK_TOPIC,
+    METADATA_NAME,
+    RESULT_METADATA_NAME,
+    SCENARIO_TOPIC,
+)
+from bridge.errors import SwerveError
+from bridge.schemas import Plan, SimTruth, TrajectorySetpoint, VehicleOdometry, VehicleStatus
+from bridge.schemas.codec import SchemaDecodeError
+from bridge.schemas.registry import (
+    PLAN,
+    TRAJECTORY_SETPOINT,
+    TRUTH,
+    VEHICLE_ODOMETRY,
+    VEHICLE_STATUS,
+)
+from sitl.scenario import Scenario, parse_scenario
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+# VehicleStatus.nav_state -> the mode names PX4's commander prints (as HEARTBEATs decode).
+NAV_STATE_MODES = {
+    0: "MANUAL",
+    1: "ALTCTL",
+    2: "POSCTL",
+    3: "AUTO.MISSION",
+    4: "AUTO.LOITER",
+    5: "AUTO.RTL",
+    10: "ACRO",
+    12: "DESCEND",
+    13: "TERMINATION",
+    14: "OFFBOARD",
+    15: "STABILIZED",
+    17: "AUTO.TAKEOFF",
+    18: "AUTO.LAND",
+}
+
+_HEARTBEAT = 0
+_SET_POSITION_TARGET_LOCAL_NED = 84
+_MAV_AUTOPILOT_PX4 = 12
+_POSITION_IGNORED = 0b111
+
+
+@dataclass(frozen=True, eq=False)
+class FlightLog:
+    """One flight, as the log holds it; times in simulation seconds."""
+
+    path: Path
+    scenario: Scenario
+    metadata: dict[str, dict[str, str]]
+    t: np.ndarray  # (T,) truth stamps
+    position: np.ndarray  # (T, 2) map frame
+    velocity: np.ndarray  # (T, 2)
+    yaw: np.ndarray  # (T,)
+    obstacles: np.ndarray  # (T, N, 2)
+    radii: np.ndarray  # (N,)
+    vehicle_radius: float
+    collisions: tuple[tuple[float, str, int | None], ...]  # (time, kind, obstacle)
+    mode_t: np.ndarray  # (M,) mode samples
+    mode: tuple[str, ...]
+    setpoint_t: np.ndarray  # (S,)
+    setpoint_ned: np.ndarray  # (S, 3), NaN where position was not commanded
+    odometry_t: np.ndarray  # (K,)
+    odometry_ned: np.ndarray  # (K, 3)
+    plan_t: np.ndarray  # (P,)
+    plan_status: tuple[str, ...]
+    plan_cycle: np.ndarray  # (P,) s
+    plan_paths: tuple[np.ndarray, ...]  # planned positions per plan, map frame
+
+    @property
+    def reported(self) -> dict[str, str]:
+        """What the flying process said about the flight (`swerve.result`), if it said."""
+        return self.metadata.get(RESULT_METADATA_NAME, {})
+
+
+def _fail(path: Path, what: str) -> SwerveError:
+    return SwerveError(f"{path}: {what}")
+
+
+def check_file(path: Path) -> None:
+    """A readable MCAP file with its index; distinguishes 'not MCAP' from 'cut short'."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(len(MCAP_MAGIC))
+            f.seek(max(0, path.stat().st_size - len(MCAP_MAGIC)))
+            tail = f.read()
+    except OSError as exc:
+        raise _fail(path, f"cannot read: {exc.strerror}") from None
+    if head != MCAP_MAGIC:
+        raise _fail(path, "not an MCAP file (no MCAP magic at the start)")
+    if tail != MCAP_MAGIC:
+        raise _fail(
+            path,
+            "truncated: no footer/index (the recording was cut short); "
+            "run `swerve analyze --recover` to salvage its complete chunks",
+        )
+
+
+def _check_version(path: Path, metadata: dict[str, dict[str, str]]) -> None:
+    record = metadata.get(METADATA_NAME)
+    if record is None:
+        raise _fail(path, "metadata: no 'swerve' record, not a swerve flight log")
+    try:
+        version = int(record.get("format_version", "0"))
+    except ValueError:
+        raise _fail(
+            path, f"metadata: format_version: not a number, got {record['format_version']!r}"
+        ) from None
+    if version > FORMAT_VERSION:
+        raise _fail(
+            path,
+            f"metadata: format_version: written by a newer swerve "
+            f"({record.get('swerve_version', '?')}, format {version}); "
+            f"this one reads formats up to {FORMAT_VERSION}",
+        )
+    if version < 1:
+        raise _fail(path, f"metadata: format_version: unknown log format, got {version}")
+
+
+def _frames(records: list[tuple[int, bytes]]) -> tuple[list, list]:
+    """Autopilot modes and position setpoints from raw MAVLink 2 frames (header parse only)."""
+    modes: list[tuple[float, str]] = []
+    setpoints: list[tuple[float, float, float, float]] = []
+    for log_time, frame in records:
+        if len(frame) < 12 or frame[0] != 0xFD:
+            continue
+        length = frame[1]
+        msgid = frame[7] | frame[8] << 8 | frame[9] << 16
+        payload = frame[10 : 10 + length]
+        t = log_time * 1e-9
+        if msgid == _HEARTBEAT:
+            custom_mode, _type, autopilot, base_mode = struct.unpack_from(
+                "<IBBB", payload.ljust(9, b"\0")
+            )
+            if autopilot == _MAV_AUTOPILOT_PX4 and frame[6] == 1 and base_mode & 1:
+                modes.append((t, px4_mode_name(custom_mode)))
+        elif msgid == _SET_POSITION_TARGET_LOCAL_NED:
+            values = struct.unpack_from("<I11fH", payload.ljust(53, b"\0"))
+            x, y, z, mask = values[1], values[2], values[3], values[12]
+            if mask & _POSITION_IGNORED:
+                x = y = z = np.nan
+            setpoints.append((t, x, y, z))
+    return modes, setpoints
+
+
+def _collect(reader: Any, topics: list[str]) -> dict[str, list[tuple[int, bytes]]]:
+    found: dict[str, list[tuple[int, bytes]]] = {topic: [] for topic in topics}
+    for _schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
+        found[channel.topic].append((message.log_time, message.data))
+    for records in found.values():
+        records.sort(key=lambda r: r[0])
+    return found
+
+
+def _decode(path: Path, topic: str, cls: Any, records: list[tuple[int, bytes]]) -> list:
+    try:
+        return [cls.from_json(data) for _t, data in records]
+    except SchemaDecodeError as exc:
+        raise _fail(path, f"{topic}: undecodable message ({exc})") from None
+
+
+def load_flight(path: str | Path) -> FlightLog:
+    """Read a flight log; one-line errors for a missing, foreign, truncated or empty file."""
+    path = Path(path)
+    check_file(path)
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is None:
+                raise _fail(path, "no summary section (not written by swerve?)")
+            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            _check_version(path, metadata)
+            vehicle = metadata[METADATA_NAME].get("vehicle", "v0")
+            keys = {
+                s: f"swerve/{vehicle}/{s}"
+                for s in (TRUTH, VEHICLE_STATUS, TRAJECTORY_SETPOINT, VEHICLE_ODOMETRY, PLAN)
+            }
+            present = {c.topic for c in summary.channels.values()}
+            for needed in (SCENARIO_TOPIC, keys[TRUTH]):
+                if needed not in present:
+                    raise _fail(path, f"channels: missing {needed}")
+            records = _collect(
+                reader, [SCENARIO_TOPIC, MAVLINK_TOPIC, *(k for k in keys.values() if k in present)]
+            )
+    except SwerveError:
+        raise
+    except Exception as exc:  # the mcap reader has no single error type for corrupt data
+        raise _fail(path, f"corrupt MCAP file ({type(exc).__name__}: {exc})") from None
+    return _assemble(path, metadata, keys, records)
+
+
+def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -> FlightLog:
+    if not records[SCENARIO_TOPIC]:
+        raise _fail(path, f"channels: {SCENARIO_TOPIC} has no message")
+    try:
+        scenario_data = json.loads(records[SCENARIO_TOPIC][0][1])
+    except ValueError:
+        raise _fail(path, f"{SCENARIO_TOPIC}: not JSON") from None
+    scenario = parse_scenario(scenario_data, f"{path}:{SCENARIO_TOPIC}")
+    truths: list[SimTruth] = _decode(path, keys[TRUTH], SimTruth, records.get(keys[TRUTH], []))
+    if not truths:
+        raise _fail(path, f"channels: {keys[TRUTH]} has no message (no ground truth to score)")
+    n = max(len(tr.obstacle_radii) for tr in truths)
+    obstacles = np.full((len(truths), n, 2), np.nan)
+    radii = np.zeros(n)
+    for i, tr in enumerate(truths):
+        k = len(tr.obstacle_radii)
+        obstacles[i, :k] = tr.obstacle_positions
+        radii[:k] = tr.obstacle_radii
+    collisions = tuple((c.time, c.kind, c.obstacle) for tr in truths for c in tr.collisions)
+
+    statuses = _decode(
+        path, keys[VEHICLE_STATUS], VehicleStatus, records.get(keys[VEHICLE_STATUS], [])
+    )
+    mav_modes, mav_setpoints = _frames(records[MAVLINK_TOPIC])
+    if statuses:
+        modes = [
+            (s.timestamp * 1e-6, NAV_STATE_MODES.get(s.nav_state, s.nav_state_name))
+            for s in statuses
+        ]
+    else:
+        modes = mav_modes
+    setpoint_msgs = _decode(
+        path,
+        keys[TRAJECTORY_SETPOINT],
+        TrajectorySetpoint,
+        records.get(keys[TRAJECTORY_SETPOINT], []),
+    )
+    if setpoint_msgs:
+        setpoints = [(s.timestamp * 1e-6, *s.position) for s in setpoint_msgs]
+    else:
+        setpoints = mav_setpoints
+    odometry = _decode(
+        path, keys[VEHICLE_ODOMETRY], VehicleOdometry, records.get(keys[VEHICLE_ODOMETRY], [])
+    )
+    plans: list[Plan] = _decode(path, keys[PLAN], Plan, records.get(keys[PLAN], []))
+    return FlightLog(
+        path=path,
+        scenario=scenario,
+        metadata=metadata,
+        t=np.array([tr.stamp for tr in truths]),
+        position=np.array([tr.vehicle.position for tr in truths]).reshape(-1, 2),
+        velocity=np.array([tr.vehicle.velocity for tr in truths]).reshape(-1, 2),
+        yaw=np.array([tr.vehicle.yaw for tr in truths]),
+        obstacles=obstacles,
+        radii=radii,
+        vehicle_radius=truths[0].vehicle.radius,
+        collisions=collisions,
+        mode_t=np.array([m[0] for m in modes]),
+        mode=tuple(m[1] for m in modes),
+        setpoint_t=np.array([s[0] for s in setpoints]),
+        setpoint_ned=np.array([s[1:] for s in setpoints], dtype=float).reshape(-1, 3),
+        odometry_t=np.array([o.timestamp * 1e-6 for o in odometry]),
+        odometry_ned=np.array([o.position for o in odometry], dtype=float).reshape(-1, 3),
+        plan_t=np.array([p.stamp for p in plans]),
+        plan_status=tuple(p.status for p in plans),
+        plan_cycle=np.array([p.cycle_time for p in plans]),
+        plan_paths=tuple(p.positions for p in plans),
+    )
