@@ -164,13 +164,72 @@ def _frames(records: list[tuple[int, bytes]]) -> tuple[list, list]:
     return modes, setpoints
 
 
-def _collect(reader: Any, topics: list[str]) -> dict[str, list[tuple[int, bytes]]]:
+def _collect(reader: Any, f: Any, summary: Any, topics: list[str]) -> dict[str, list]:
+    """(log_time, data) of every message on `topics`, in log-time order per topic."""
     found: dict[str, list[tuple[int, bytes]]] = {topic: [] for topic in topics}
-    for _schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
-        found[channel.topic].append((message.log_time, message.data))
+    wanted = {c.id: found[c.topic] for c in summary.channels.values() if c.topic in found}
+    if summary.chunk_indexes and all(ci.compression in _DECOMPRESS for ci in summary.chunk_indexes):
+        for ci in summary.chunk_indexes:
+            f.seek(ci.chunk_start_offset)
+            _walk_chunk(f.read(ci.chunk_length), wanted)
+    else:
+        for _schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
+            found[channel.topic].append((message.log_time, message.data))
     for records in found.values():
         records.sort(key=lambda r: r[0])
     return found
+
+
+def _zstd(data: bytes, size: int) -> bytes:
+    import zstandard
+
+    return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
+
+
+def _lz4(data: bytes, _size: int) -> bytes:
+    import lz4.frame
+
+    return lz4.frame.decompress(data)
+
+
+_DECOMPRESS = {"": lambda data, _size: bytes(data), "zstd": _zstd, "lz4": _lz4}
+_MESSAGE_OPCODE = 0x05
+_RECORD_HEAD = struct.Struct("<BQ")
+_MESSAGE_HEAD = struct.Struct("<HIQQ")
+
+
+def _walk_chunk(record: bytes, wanted: dict[int, list]) -> None:
+    """Messages of the wanted channels from one Chunk record, reading only record headers.
+
+    The mcap package builds an object per record in pure Python; a flight log is mostly
+    MAVLink frames and scans that the analysis never looks at, so this skips them unread.
+    """
+    view = memoryview(record)
+    off = 9 + 24  # opcode, length, message start/end time, uncompressed size
+    (uncompressed_size,) = struct.unpack_from("<Q", view, 9 + 16)
+    off += 4  # uncompressed crc
+    (name_len,) = struct.unpack_from("<I", view, off)
+    compression = bytes(view[off + 4 : off + 4 + name_len]).decode()
+    off += 4 + name_len
+    (data_len,) = struct.unpack_from("<Q", view, off)
+    data = _DECOMPRESS[compression](view[off + 8 : off + 8 + data_len], uncompressed_size)
+    off, end = 0, len(data)
+    unpack_record, unpack_message = _RECORD_HEAD.unpack_from, _MESSAGE_HEAD.unpack_from
+    while off + 9 <= end:
+        opcode, length = unpack_record(data, off)
+        if opcode == _MESSAGE_OPCODE:
+            channel, _seq, log_time, _publish = unpack_message(data, off + 9)
+            sink = wanted.get(channel)
+            if sink is not None:
+                sink.append((log_time, data[off + 31 : off + 9 + length]))
+        off += 9 + length
+
+
+def _message_counts(summary: Any) -> dict[str, int]:
+    if summary.statistics is None:
+        return {c.topic: 1 for c in summary.channels.values()}  # unknown: read them all
+    counts = summary.statistics.channel_message_counts
+    return {c.topic: counts.get(c.id, 0) for c in summary.channels.values()}
 
 
 def _decode(path: Path, topic: str, cls: Any, records: list[tuple[int, bytes]]) -> list:
@@ -201,9 +260,11 @@ def load_flight(path: str | Path) -> FlightLog:
             for needed in (SCENARIO_TOPIC, keys[TRUTH]):
                 if needed not in present:
                     raise _fail(path, f"channels: missing {needed}")
-            records = _collect(
-                reader, [SCENARIO_TOPIC, MAVLINK_TOPIC, *(k for k in keys.values() if k in present)]
-            )
+            counts = _message_counts(summary)
+            topics = [SCENARIO_TOPIC, *(k for k in keys.values() if counts.get(k, 0))]
+            if not (counts.get(keys[VEHICLE_STATUS]) and counts.get(keys[TRAJECTORY_SETPOINT])):
+                topics.append(MAVLINK_TOPIC)  # modes or setpoints only on the wire
+            records = _collect(reader, f, summary, topics)
     except SwerveError:
         raise
     except Exception as exc:  # the mcap reader has no single error type for corrupt data
@@ -212,7 +273,7 @@ def load_flight(path: str | Path) -> FlightLog:
 
 
 def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -> FlightLog:
-    if not records[SCENARIO_TOPIC]:
+    if not records.get(SCENARIO_TOPIC):
         raise _fail(path, f"channels: {SCENARIO_TOPIC} has no message")
     try:
         scenario_data = json.loads(records[SCENARIO_TOPIC][0][1])
@@ -234,7 +295,7 @@ def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -
     statuses = _decode(
         path, keys[VEHICLE_STATUS], VehicleStatus, records.get(keys[VEHICLE_STATUS], [])
     )
-    mav_modes, mav_setpoints = _frames(records[MAVLINK_TOPIC])
+    mav_modes, mav_setpoints = _frames(records.get(MAVLINK_TOPIC, []))
     if statuses:
         modes = [
             (s.timestamp * 1e-6, NAV_STATE_MODES.get(s.nav_state, s.nav_state_name))
