@@ -93,9 +93,11 @@ class LocalPrimitives(Planner):
         k = int(np.ceil((duration.max() + tail) / lim.dt)) + 1
         t = lim.dt * np.arange(k)
         zeros = np.zeros_like(pf)
-        coeff = quintic_coefficients(
-            req.position, req.velocity, req.acceleration, pf, vf, zeros, duration
-        )
+        a0 = req.acceleration
+        a0_norm = float(np.linalg.norm(a0))
+        if a0_norm > lim.a_max:
+            a0 = a0 * (lim.a_max / a0_norm)
+        coeff = quintic_coefficients(req.position, req.velocity, a0, pf, vf, zeros, duration)
         local = np.minimum(t[None, :], duration[:, None])
         p, v, a = evaluate(coeff, local)
         past = t[None, :] > duration[:, None]
@@ -111,7 +113,9 @@ class LocalPrimitives(Planner):
         for start in range(0, len(order), cfg.chunk):
             idx = order[start : start + cfg.chunk]
             t, p, v, a = self._sample(req, pf[idx], vf[idx], duration[idx])
-            speed_ok = np.linalg.norm(v, axis=2).max(axis=1) <= lim.v_max * cfg.speed_tolerance
+            # A start state already past a limit (tracking overshoot) must not exclude all.
+            v_cap = max(lim.v_max, float(np.linalg.norm(req.velocity))) * cfg.speed_tolerance
+            speed_ok = np.linalg.norm(v, axis=2).max(axis=1) <= v_cap
             accel_ok = np.linalg.norm(a, axis=2).max(axis=1) <= lim.a_max * cfg.accel_tolerance
             ok = speed_ok & accel_ok
             if not ok.any():
