@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import struct
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -206,13 +207,15 @@ def _walk_chunk(record: bytes, wanted: dict[int, list]) -> None:
     """
     view = memoryview(record)
     off = 9 + 24  # opcode, length, message start/end time, uncompressed size
-    (uncompressed_size,) = struct.unpack_from("<Q", view, 9 + 16)
-    off += 4  # uncompressed crc
+    uncompressed_size, crc = struct.unpack_from("<QI", view, 9 + 16)
+    off += 4
     (name_len,) = struct.unpack_from("<I", view, off)
     compression = bytes(view[off + 4 : off + 4 + name_len]).decode()
     off += 4 + name_len
     (data_len,) = struct.unpack_from("<Q", view, off)
     data = _DECOMPRESS[compression](view[off + 8 : off + 8 + data_len], uncompressed_size)
+    if crc and zlib.crc32(data) != crc:
+        raise ValueError("chunk CRC mismatch")
     off, end = 0, len(data)
     unpack_record, unpack_message = _RECORD_HEAD.unpack_from, _MESSAGE_HEAD.unpack_from
     while off + 9 <= end:
