@@ -64,6 +64,7 @@ class SitlNode:
         config = config or NodeConfig()
         self.config = config
         self.sim = Simulation(scenario)
+        self.sim.warm_up()
         system_id = 1 + config.instance
         link_configs = instance_links(config.instance, config.bind, config.gcs_port)
         self.links: list[MavlinkLink] = []

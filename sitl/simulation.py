@@ -73,6 +73,11 @@ class Simulation:
         self.collision_count = 0
         self.last_scan: Scan | None = None
 
+    def warm_up(self) -> None:
+        """Compile the jitted physics and ray casting now, not on the first client's watch."""
+        self.vehicle.step(None, 0.0)
+        self.sensor.scan(self.world, self.map_xy(), 0.0, stamp=0.0)
+
     @property
     def time(self) -> float:
         return self.time_us / 1e6

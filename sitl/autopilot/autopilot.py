@@ -13,6 +13,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl.autopilot import ftp
 from sitl.autopilot.commander import Commander
 from sitl.autopilot.commands import handle_command, handle_set_mode
 from sitl.autopilot.geo import Home
@@ -132,6 +133,9 @@ class Autopilot:
                     msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent()
                 )
             ]
+        if kind == "FILE_TRANSFER_PROTOCOL":
+            reply = ftp.nak(msg, self.system_id)
+            return [reply] if reply is not None else []
         if kind == "TIMESYNC" and msg.tc1 == 0:
             return [mavlink.MAVLink_timesync_message(self._time_us * 1000, msg.ts1)]
         return []

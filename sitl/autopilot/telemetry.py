@@ -40,7 +40,7 @@ SENSORS_PRESENT = (
 PREARM_CHECK = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 # PX4 v1.16 as AUTOPILOT_VERSION reports it: major << 24 | minor << 16 | patch << 8 | type.
 PX4_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255
-PX4_CAPABILITIES = 0xE8FF
+PX4_CAPABILITIES = 0xE8FF & ~0x20  # PX4's, minus MAVLink FTP (not implemented here)
 UNIX_EPOCH_US = 1_767_225_600_000_000  # 2026-01-01: SYSTEM_TIME counts from here in sim time
 
 

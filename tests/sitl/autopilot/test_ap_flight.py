@@ -162,7 +162,7 @@ def test_commands_px4_answers(harness: Harness) -> None:
     assert h.command(req, 4242) == mavlink.MAV_RESULT_DENIED
     replies = h.send(mavlink.MAVLink_command_long_message(1, 1, req, 0, 148, 0, 0, 0, 0, 0, 0))
     assert [r.get_type() for r in replies] == ["AUTOPILOT_VERSION", "COMMAND_ACK"]
-    assert replies[0].capabilities == 0xE8FF
+    assert replies[0].capabilities == 0xE8DF  # PX4's 0xE8FF without FTP
     interval = mavlink.MAV_CMD_SET_MESSAGE_INTERVAL
     assert h.command(interval, 0, 100000) == mavlink.MAV_RESULT_FAILED  # HEARTBEAT
     assert h.command(interval, 30, 500000) == ACCEPTED

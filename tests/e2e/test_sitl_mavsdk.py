@@ -1,0 +1,121 @@
+"""Unmodified MAVSDK 4.1 flies `swerve sitl` as it flies PX4 SITL."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import pytest
+from mavsdk import ComponentType, Configuration, Mavsdk, log_subscribe
+from mavsdk.plugins.action import Action
+from mavsdk.plugins.offboard import Offboard, PositionNedYaw, VelocityNedYaw
+from mavsdk.plugins.param import Param
+from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry
+from sitl_support import running_sitl
+
+INSTANCE, GCS_PORT, SPEED = 10, 14650, 3.0
+log_subscribe(lambda *_: True)  # keep MAVSDK's log lines out of the test output
+
+
+def wait_for(cond: Callable[[], bool], sim_seconds: float, poll: float = 0.05) -> bool:
+    """Poll `cond` for `sim_seconds` of simulation time (wall time / SPEED)."""
+    deadline = time.monotonic() + sim_seconds / SPEED + 1.0
+    while time.monotonic() < deadline:
+        if cond():
+            return True
+        time.sleep(poll)
+    return cond()
+
+
+class Drone:
+    def __init__(self, system: Any) -> None:
+        self.telemetry = Telemetry(system)
+        self.action = Action(system)
+        self.offboard = Offboard(system)
+        self.param = Param(system)
+
+    def mode(self) -> FlightMode:
+        return FlightMode(self.telemetry.flight_mode())
+
+    def ned(self) -> Any:
+        return self.telemetry.position_velocity_ned()
+
+
+@pytest.fixture(scope="module")
+def drone() -> Iterator[Drone]:
+    with running_sitl(INSTANCE, GCS_PORT, "--speed", str(SPEED)) as sitl:
+        mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        try:
+            mavsdk.add_any_connection(f"udpin://0.0.0.0:{sitl.api_port}")
+            system = mavsdk.first_autopilot(10.0)
+            assert system is not None, "MAVSDK found no autopilot"
+            assert system.get_system_id() == sitl.system_id
+            yield Drone(system)
+        finally:
+            mavsdk.destroy()
+
+
+def test_health_arm_takeoff_offboard_land(drone: Drone) -> None:
+    t = drone.telemetry
+    assert wait_for(t.health_all_ok, 5.0)
+    assert drone.mode() == FlightMode.HOLD
+    takeoff_alt = drone.param.get_param_float("MIS_TAKEOFF_ALT")
+    assert takeoff_alt == pytest.approx(2.5)
+
+    drone.action.arm()
+    assert wait_for(t.armed, 2.0)
+    drone.action.takeoff()
+    assert wait_for(lambda: drone.mode() == FlightMode.TAKEOFF, 2.0)
+    assert wait_for(lambda: drone.mode() == FlightMode.HOLD and t.in_air(), 15.0)
+    assert wait_for(lambda: abs(t.position().relative_altitude_m - takeoff_alt) < 0.2, 5.0)
+
+    # Offboard velocity with yaw: 1.5 m/s north, facing east.
+    drone.offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0))
+    drone.offboard.start()
+    assert wait_for(lambda: drone.mode() == FlightMode.OFFBOARD, 2.0)
+    drone.offboard.set_velocity_ned(VelocityNedYaw(1.5, 0.0, 0.0, 90.0))
+    assert wait_for(lambda: abs(drone.ned().velocity.north_m_s - 1.5) < 0.1, 4.0)
+    assert wait_for(lambda: abs(t.attitude_euler().yaw_deg - 90.0) < 3.0, 4.0)
+
+    # Offboard position with yaw.
+    drone.offboard.set_position_ned(PositionNedYaw(0.0, 2.0, -3.0, -45.0))
+
+    def at_target() -> bool:
+        p = drone.ned().position
+        return math.dist((p.north_m, p.east_m, p.down_m), (0.0, 2.0, -3.0)) < 0.15
+
+    assert wait_for(at_target, 12.0)
+    assert wait_for(lambda: abs(t.attitude_euler().yaw_deg + 45.0) < 3.0, 4.0)
+
+    drone.offboard.stop()
+    assert wait_for(lambda: drone.mode() == FlightMode.HOLD, 2.0)
+
+    drone.action.land()
+    assert wait_for(lambda: t.landed_state() == LandedState.LANDING, 2.0)
+    assert wait_for(lambda: not t.in_air(), 10.0)
+    assert wait_for(lambda: not t.armed(), 4.0)  # COM_DISARM_LAND
+
+
+def test_param_set_changes_behaviour(drone: Drone) -> None:
+    """MPC_XY_VEL_MAX set through MAVSDK caps the offboard speed; INT32 params round-trip."""
+    t = drone.telemetry
+    drone.param.set_param_float("MPC_XY_VEL_MAX", 1.0)
+    assert drone.param.get_param_float("MPC_XY_VEL_MAX") == pytest.approx(1.0)
+    drone.param.set_param_int("COM_OBL_RC_ACT", 5)
+    assert drone.param.get_param_int("COM_OBL_RC_ACT") == 5
+
+    assert wait_for(t.health_all_ok, 2.0)
+    drone.action.arm()
+    drone.action.takeoff()
+    assert wait_for(lambda: drone.mode() == FlightMode.HOLD and t.in_air(), 15.0)
+    drone.offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0))
+    drone.offboard.start()
+    drone.offboard.set_velocity_ned(VelocityNedYaw(0.0, 3.0, 0.0, 0.0))
+    assert wait_for(lambda: drone.ned().velocity.east_m_s > 0.9, 4.0)
+    time.sleep(1.0 / SPEED)
+    assert drone.ned().velocity.east_m_s == pytest.approx(1.0, abs=0.1)
+    drone.offboard.stop()
+    drone.action.land()
+    assert wait_for(lambda: not t.armed(), 15.0)

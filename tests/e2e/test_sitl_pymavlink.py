@@ -1,0 +1,165 @@
+"""pymavlink scripts written for PX4 SITL run unchanged against `swerve sitl`."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import struct
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+from pymavlink import mavutil
+from sitl_support import SitlProcess, running_sitl
+
+INSTANCE, GCS_PORT, SPEED = 11, 14651, 4.0
+SIGNED_INSTANCE, SIGNED_GCS_PORT = 12, 14652
+mav = mavutil.mavlink
+
+
+def connect(sitl: SitlProcess) -> Any:
+    m = mavutil.mavlink_connection(
+        f"udpin:127.0.0.1:{sitl.api_port}", source_system=255, source_component=190
+    )
+    assert m.wait_heartbeat(timeout=10) is not None
+    return m
+
+
+def recv(m: Any, kinds: str | list[str], timeout: float, cond=lambda msg: True) -> Any:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        msg = m.recv_match(type=kinds, blocking=True, timeout=0.1)
+        if msg is not None and cond(msg):
+            return msg
+    return None
+
+
+def command(m: Any, cmd: int, *params: float, timeout: float = 2.0) -> int | None:
+    p = list(params) + [0.0] * (7 - len(params))
+    m.mav.command_long_send(m.target_system, 0, cmd, 0, *p)
+    ack = recv(m, "COMMAND_ACK", timeout, lambda a: a.command == cmd)
+    return None if ack is None else ack.result
+
+
+def wait_mode(m: Any, name: str, sim_seconds: float) -> bool:
+    def ok(hb: Any) -> bool:
+        m.flightmode = mavutil.mode_string_v10(hb)
+        return m.flightmode == name
+
+    return recv(m, "HEARTBEAT", sim_seconds / SPEED + 1.0, ok) is not None
+
+
+@pytest.fixture(scope="module")
+def sitl() -> Iterator[SitlProcess]:
+    with running_sitl(INSTANCE, GCS_PORT, "--speed", str(SPEED)) as proc:
+        yield proc
+
+
+def test_heartbeat_identity_and_mode_names(sitl: SitlProcess) -> None:
+    m = connect(sitl)
+    hb = recv(m, "HEARTBEAT", 3.0)
+    assert (hb.get_srcSystem(), hb.get_srcComponent()) == (sitl.system_id, 1)
+    assert hb.type == mav.MAV_TYPE_QUADROTOR and hb.autopilot == mav.MAV_AUTOPILOT_PX4
+    assert hb.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert m.flightmode == "LOITER"
+    assert set(m.mode_mapping()) >= {"OFFBOARD", "LOITER", "TAKEOFF", "LAND", "RTL"}
+    m.set_mode("RTL")
+    assert wait_mode(m, "RTL", 2.0)
+    m.set_mode("LOITER")
+    assert wait_mode(m, "LOITER", 2.0)
+    # Unknown commands and unknown requested messages, as PX4 answers them.
+    assert command(m, 31999) == mav.MAV_RESULT_UNSUPPORTED
+    assert command(m, mav.MAV_CMD_REQUEST_MESSAGE, 4242) == mav.MAV_RESULT_DENIED
+    m.close()
+
+
+def test_parameter_list_count_and_types(sitl: SitlProcess) -> None:
+    m = connect(sitl)
+    m.mav.param_request_list_send(m.target_system, 0)
+    values: dict[str, Any] = {}
+    count = None
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline and (count is None or len(values) < count):
+        msg = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
+        if msg is not None:
+            values[msg.param_id] = msg
+            count = msg.param_count
+    assert count is not None and len(values) == count > 60
+    for name in ("COM_OBL_RC_ACT", "NAV_DLL_ACT", "MAV_SYS_ID", "BAT1_N_CELLS"):
+        assert values[name].param_type == mav.MAV_PARAM_TYPE_INT32
+    for name in ("MPC_XY_VEL_MAX", "SIH_MASS", "COM_OF_LOSS_T", "MIS_TAKEOFF_ALT"):
+        assert values[name].param_type == mav.MAV_PARAM_TYPE_REAL32
+    # PX4's bytewise INT32: MAV_SYS_ID travels as the bit pattern of the integer.
+    raw = values["MAV_SYS_ID"].param_value
+    assert struct.unpack("<i", struct.pack("<f", raw))[0] == sitl.system_id
+    m.close()
+
+
+def _stream_setpoints(m: Any, seconds: float) -> int:
+    """Stream zero-velocity setpoints (PX4's offboard heartbeat); the last stamp sent."""
+    stamp = 0
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        att = m.messages.get("ATTITUDE")
+        stamp = att.time_boot_ms if att is not None else 0
+        m.mav.set_position_target_local_ned_send(
+            stamp,
+            m.target_system,
+            1,
+            mav.MAV_FRAME_LOCAL_NED,
+            0x09C7,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+        )
+        m.recv_match(blocking=True, timeout=0.02)
+    return stamp
+
+
+def test_offboard_loss_failsafe_timeline(sitl: SitlProcess) -> None:
+    m = connect(sitl)
+    assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav.MAV_RESULT_ACCEPTED
+    assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, math.nan) == 0
+    assert wait_mode(m, "LOITER", 15.0) or wait_mode(m, "LOITER", 5.0)
+    _stream_setpoints(m, 0.3)
+    m.set_mode("OFFBOARD")
+    assert wait_mode(m, "OFFBOARD", 2.0)
+    _stream_setpoints(m, 0.5)
+    m.recv_match(type="ATTITUDE", blocking=True, timeout=1.0)
+    last_sp = m.messages["ATTITUDE"].time_boot_ms  # the sim time of our last setpoint
+    text = recv(m, "STATUSTEXT", 5.0, lambda s: s.text.startswith("Failsafe activated"))
+    assert text is not None
+    failsafe_at = m.messages["ATTITUDE"].time_boot_ms
+    # COM_OF_LOSS_T = 1 s of simulation time, plus at most a control period and a stream period.
+    assert 1000 - 30 <= failsafe_at - last_sp <= 1000 + 100 + 30
+    assert wait_mode(m, "LAND", 1.0)
+    # Emergency descent at MPC_LAND_SPEED, then landing and auto-disarm.
+    lpn = recv(m, "LOCAL_POSITION_NED", 2.0, lambda p: p.vz > 0.5)
+    assert lpn is not None and lpn.vz == pytest.approx(0.7, abs=0.1)
+    disarmed = recv(
+        m, "HEARTBEAT", 15.0 / SPEED + 2, lambda h: not h.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+    )
+    assert disarmed is not None
+    m.close()
+
+
+def test_signing_rejects_unsigned_and_wrongly_signed_commands() -> None:
+    key = "swerve-test-key"
+    with running_sitl(SIGNED_INSTANCE, SIGNED_GCS_PORT, "--signing-key", key) as sitl:
+        m = connect(sitl)  # heartbeats are accepted unsigned, and ours are signed
+        assert command(m, mav.MAV_CMD_REQUEST_MESSAGE, 148, timeout=1.0) is None
+        m.setup_signing(hashlib.sha256(b"wrong key").digest(), sign_outgoing=True)
+        assert command(m, mav.MAV_CMD_REQUEST_MESSAGE, 148, timeout=1.0) is None
+        m.setup_signing(hashlib.sha256(key.encode()).digest(), sign_outgoing=True)
+        assert command(m, mav.MAV_CMD_REQUEST_MESSAGE, 148) == mav.MAV_RESULT_ACCEPTED
+        assert m.messages["COMMAND_ACK"].get_signed()
+        m.close()
