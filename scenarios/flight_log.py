@@ -27,7 +27,7 @@ from bridge.channels import (
     SCENARIO_TOPIC,
 )
 from bridge.errors import SwerveError
-from bridge.schemas import Plan, SimTruth, TrajectorySetpoint, VehicleOdometry, VehicleStatus
+from bridge.schemas import Plan, SimTruth, VehicleStatus
 from bridge.schemas.codec import SchemaDecodeError
 from bridge.schemas.registry import (
     PLAN,
@@ -242,6 +242,26 @@ def _decode(path: Path, topic: str, cls: Any, records: list[tuple[int, bytes]]) 
         raise _fail(path, f"{topic}: undecodable message ({exc})") from None
 
 
+def _stamped_vectors(
+    path: Path, topic: str, records: dict, field: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """PX4-style `timestamp` (us) and one 3-vector field of every message, decoded in bulk.
+
+    The high-rate topics (odometry, setpoints) are read straight into arrays with one JSON
+    parse for the whole channel, by the field names of their schemas; null becomes NaN.
+    """
+    rows = records.get(topic, [])
+    if not rows:
+        return np.zeros(0), np.zeros((0, 3))
+    try:
+        data = json.loads(b"[" + b",".join(payload for _t, payload in rows) + b"]")
+        stamps = np.array([d["timestamp"] for d in data], dtype=float) * 1e-6
+        vectors = np.array([d[field] for d in data], dtype=float).reshape(-1, 3)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise _fail(path, f"{topic}: undecodable message ({exc!r})") from None
+    return stamps, vectors
+
+
 def load_flight(path: str | Path) -> FlightLog:
     """Read a flight log; one-line errors for a missing, foreign, truncated or empty file."""
     path = Path(path)
@@ -306,19 +326,12 @@ def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -
         ]
     else:
         modes = mav_modes
-    setpoint_msgs = _decode(
-        path,
-        keys[TRAJECTORY_SETPOINT],
-        TrajectorySetpoint,
-        records.get(keys[TRAJECTORY_SETPOINT], []),
-    )
-    if setpoint_msgs:
-        setpoints = [(s.timestamp * 1e-6, *s.position) for s in setpoint_msgs]
+    if records.get(keys[TRAJECTORY_SETPOINT]):
+        sp_t, sp_ned = _stamped_vectors(path, keys[TRAJECTORY_SETPOINT], records, "position")
     else:
-        setpoints = mav_setpoints
-    odometry = _decode(
-        path, keys[VEHICLE_ODOMETRY], VehicleOdometry, records.get(keys[VEHICLE_ODOMETRY], [])
-    )
+        sp_t = np.array([s[0] for s in mav_setpoints])
+        sp_ned = np.array([s[1:] for s in mav_setpoints], dtype=float).reshape(-1, 3)
+    odom_t, odom_ned = _stamped_vectors(path, keys[VEHICLE_ODOMETRY], records, "position")
     plans: list[Plan] = _decode(path, keys[PLAN], Plan, records.get(keys[PLAN], []))
     return FlightLog(
         path=path,
@@ -334,10 +347,10 @@ def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -
         collisions=collisions,
         mode_t=np.array([m[0] for m in modes]),
         mode=tuple(m[1] for m in modes),
-        setpoint_t=np.array([s[0] for s in setpoints]),
-        setpoint_ned=np.array([s[1:] for s in setpoints], dtype=float).reshape(-1, 3),
-        odometry_t=np.array([o.timestamp * 1e-6 for o in odometry]),
-        odometry_ned=np.array([o.position for o in odometry], dtype=float).reshape(-1, 3),
+        setpoint_t=sp_t,
+        setpoint_ned=sp_ned,
+        odometry_t=odom_t,
+        odometry_ned=odom_ned,
         plan_t=np.array([p.stamp for p in plans]),
         plan_status=tuple(p.status for p in plans),
         plan_cycle=np.array([p.cycle_time for p in plans]),
