@@ -18,4 +18,5 @@ C_ACC_SP = 24  # 3, acceleration setpoint
 C_YAWRATE_FF = 27  # yaw-rate feed-forward of this step
 C_ZD_PREV = 28  # 3, thrust axis of the previous attitude setpoint (world)
 C_TILT_FF = 31  # 3, filtered rate of that axis (world, rad/s)
-CTRL_SIZE = 34
+C_SLEW_ACC = 34  # 3, acceleration of the smoothed velocity setpoint
+CTRL_SIZE = 37

@@ -22,6 +22,7 @@ KERNEL_SOURCES = (
     "_quat.py",
     "params.py",
     "physics.py",
+    "_smoothing.py",
     "_poscontrol.py",
     "_attcontrol.py",
     "control.py",

@@ -2,16 +2,17 @@
 
 Per axis group (horizontal x/y, vertical z) the set components choose the mode, as PX4 does
 for SET_POSITION_TARGET_LOCAL_NED:
-- position + velocity (+ acceleration): trajectory tracking, velocity and acceleration are
-  feed-forward, velocity limited by MPC_XY_VEL_MAX / MPC_Z_VEL_MAX_*;
-- position only: a go-to, speed limited by MPC_XY_CRUISE and by braking within MPC_ACC_HOR
-  (vertical: MPC_Z_VEL_MAX_*, MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX), velocity slewed at those;
-- velocity only: velocity control, the setpoint slewed at MPC_ACC_HOR_MAX (vertical:
-  MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX) and capped at MPC_XY_VEL_MAX;
+- a trajectory sample: position + velocity (+ acceleration), or velocity + acceleration, is
+  flown as given, velocity and acceleration as feed-forward, velocity capped at
+  MPC_XY_VEL_MAX / MPC_Z_VEL_MAX_UP / MPC_Z_VEL_MAX_DN;
 - acceleration only: open-loop acceleration;
-- nothing: brake to zero velocity.
-The velocity PID, thrust projection, tilt limit, vertical-priority saturation and the
-anti-windup follow PositionControl.cpp.
+- position only: a go-to at up to MPC_XY_CRUISE, braking in time, the velocity slewed at
+  MPC_ACC_HOR (vertical: MPC_Z_VEL_MAX_*, MPC_ACC_UP_MAX, MPC_ACC_DOWN_MAX);
+- velocity only: the velocity setpoint, capped, smoothed with MPC_ACC_HOR_MAX and
+  MPC_JERK_MAX (vertical: MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX);
+- nothing: brake to zero velocity, as velocity-only.
+The velocity PID (plus a drag feed-forward, SWV_DRAG_FF), thrust projection, tilt limit,
+vertical-priority saturation and the anti-windup follow PositionControl.cpp.
 """
 
 from __future__ import annotations
@@ -21,24 +22,20 @@ import math
 import numpy as np
 
 from sitl import params as P
-from sitl._ctrl_layout import C_ACC_SP, C_THR_SP, C_VEL_INT, C_VEL_SP, SP_ACC, SP_POS, SP_VEL
+from sitl._ctrl_layout import (
+    C_ACC_SP,
+    C_SLEW_ACC,
+    C_THR_SP,
+    C_VEL_INT,
+    C_VEL_SP,
+    SP_ACC,
+    SP_POS,
+    SP_VEL,
+)
 from sitl._jit import kernel
+from sitl._smoothing import clamp_norm, smooth_xy, smooth_z
 from sitl.params import GRAVITY
 from sitl.physics import ACC, GROUNDED, POS, VEL
-
-
-@kernel
-def _slew(prev: float, target: float, up: float, down: float) -> float:
-    """`target`, but moved from `prev` by at most `down` below or `up` above it."""
-    return min(max(target, prev - down), prev + up)
-
-
-@kernel
-def _clamp_norm(x: float, y: float, limit: float) -> tuple[float, float]:
-    n = math.sqrt(x * x + y * y)
-    if n > limit:
-        return x * limit / n, y * limit / n
-    return x, y
 
 
 @kernel
@@ -48,61 +45,75 @@ def _goto_speed(dist: float, gain: float, vmax: float, acc: float) -> float:
 
 
 @kernel
+def _is_trajectory(has_pos: bool, has_vel: bool, has_acc: bool) -> bool:
+    """A trajectory sample (flown as given, not smoothed): position or acceleration with a
+    velocity, or an acceleration alone."""
+    return (has_vel and (has_pos or has_acc)) or (has_acc and not has_pos and not has_vel)
+
+
+@kernel
 def _horizontal_velocity(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray, dt: float):
-    """Horizontal velocity setpoint (NaN when acceleration-only) and its rate of change."""
+    """Horizontal velocity setpoint (NaN when acceleration-only) and its feed-forward."""
     has_pos = math.isfinite(sp[SP_POS]) and math.isfinite(sp[SP_POS + 1])
     has_vel = math.isfinite(sp[SP_VEL]) and math.isfinite(sp[SP_VEL + 1])
     has_acc = math.isfinite(sp[SP_ACC]) and math.isfinite(sp[SP_ACC + 1])
     vmax = mc[P.MPC_XY_VEL_MAX]
-    if has_pos and has_vel:
-        vx = sp[SP_VEL] + mc[P.MPC_XY_P] * (sp[SP_POS] - x[POS])
-        vy = sp[SP_VEL + 1] + mc[P.MPC_XY_P] * (sp[SP_POS + 1] - x[POS + 1])
-        vx, vy = _clamp_norm(vx, vy, vmax)
-        return vx, vy, 0.0, 0.0
-    if not has_pos and not has_vel and has_acc:
-        return math.nan, math.nan, 0.0, 0.0
+    if _is_trajectory(has_pos, has_vel, has_acc):
+        ax, ay = (sp[SP_ACC], sp[SP_ACC + 1]) if has_acc else (0.0, 0.0)
+        c[C_SLEW_ACC], c[C_SLEW_ACC + 1] = ax, ay  # a later smoothed setpoint starts here
+        if not has_vel:
+            return math.nan, math.nan, ax, ay
+        vx, vy = sp[SP_VEL], sp[SP_VEL + 1]
+        if has_pos:
+            vx += mc[P.MPC_XY_P] * (sp[SP_POS] - x[POS])
+            vy += mc[P.MPC_XY_P] * (sp[SP_POS + 1] - x[POS + 1])
+        vx, vy = clamp_norm(vx, vy, vmax)
+        return vx, vy, ax, ay
     if has_pos:
         dx, dy = sp[SP_POS] - x[POS], sp[SP_POS + 1] - x[POS + 1]
         dist = math.sqrt(dx * dx + dy * dy)
-        acc = mc[P.MPC_ACC_HOR]
+        acc, jerk = mc[P.MPC_ACC_HOR], math.inf
         speed = _goto_speed(dist, mc[P.MPC_XY_P], min(mc[P.MPC_XY_CRUISE], vmax), acc)
         tx, ty = (dx * speed / dist, dy * speed / dist) if dist > 1e-9 else (0.0, 0.0)
     else:
-        acc = mc[P.MPC_ACC_HOR_MAX]
+        acc, jerk = mc[P.MPC_ACC_HOR_MAX], mc[P.MPC_JERK_MAX]
         tx, ty = (sp[SP_VEL], sp[SP_VEL + 1]) if has_vel else (0.0, 0.0)
-        tx, ty = _clamp_norm(tx, ty, vmax)
-    px, py = c[C_VEL_SP], c[C_VEL_SP + 1]
-    if not (math.isfinite(px) and math.isfinite(py)):
-        px, py = x[VEL], x[VEL + 1]
-    dvx, dvy = _clamp_norm(tx - px, ty - py, acc * dt)
-    return px + dvx, py + dvy, dvx / dt, dvy / dt
+        tx, ty = clamp_norm(tx, ty, vmax)
+    vx, vy, ax, ay = smooth_xy(c, tx, ty, acc, jerk, dt, x[VEL], x[VEL + 1])
+    if has_acc:  # a given acceleration adds to the smoothing's own
+        ax, ay = ax + sp[SP_ACC], ay + sp[SP_ACC + 1]
+    return vx, vy, ax, ay
 
 
 @kernel
 def _vertical_velocity(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray, dt: float):
-    """Vertical velocity setpoint, NED (NaN when acceleration-only), and its rate of change."""
+    """Vertical velocity setpoint, NED (NaN when acceleration-only), and its feed-forward."""
     has_pos = math.isfinite(sp[SP_POS + 2])
     has_vel = math.isfinite(sp[SP_VEL + 2])
+    has_acc = math.isfinite(sp[SP_ACC + 2])
     up, down = mc[P.MPC_Z_VEL_MAX_UP], mc[P.MPC_Z_VEL_MAX_DN]
     acc_up, acc_down = mc[P.MPC_ACC_UP_MAX], mc[P.MPC_ACC_DOWN_MAX]
-    if has_pos and has_vel:
-        vz = sp[SP_VEL + 2] + mc[P.MPC_Z_P] * (sp[SP_POS + 2] - x[POS + 2])
-        return min(max(vz, -up), down), 0.0
-    if not has_pos and not has_vel and math.isfinite(sp[SP_ACC + 2]):
-        return math.nan, 0.0
+    if _is_trajectory(has_pos, has_vel, has_acc):
+        az = sp[SP_ACC + 2] if has_acc else 0.0
+        c[C_SLEW_ACC + 2] = az
+        if not has_vel:
+            return math.nan, az
+        vz = sp[SP_VEL + 2]
+        if has_pos:
+            vz += mc[P.MPC_Z_P] * (sp[SP_POS + 2] - x[POS + 2])
+        return min(max(vz, -up), down), az
     if has_pos:
+        jerk = math.inf
         dz = sp[SP_POS + 2] - x[POS + 2]
         if dz < 0.0:
             target = -_goto_speed(-dz, mc[P.MPC_Z_P], up, acc_down)
         else:
             target = _goto_speed(dz, mc[P.MPC_Z_P], down, acc_up)
     else:
+        jerk = mc[P.MPC_JERK_MAX]
         target = min(max(sp[SP_VEL + 2], -up), down) if has_vel else 0.0
-    prev = c[C_VEL_SP + 2]
-    if not math.isfinite(prev):
-        prev = x[VEL + 2]
-    vz = _slew(prev, target, acc_down * dt, acc_up * dt)
-    return vz, (vz - prev) / dt
+    vz, az = smooth_z(c, target, acc_up, acc_down, jerk, dt, x[VEL + 2])
+    return vz, az + (sp[SP_ACC + 2] if has_acc else 0.0)
 
 
 @kernel
@@ -152,9 +163,7 @@ def position_control(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarra
     acc = np.zeros(3)
     err = np.zeros(3)
     for i in range(3):
-        # feed-forward: the given acceleration, else the rate of the smoothed velocity setpoint
-        ff = sp[SP_ACC + i]
-        ff = ff if math.isfinite(ff) else slew[i]
+        ff = slew[i]  # the given acceleration and/or that of the smoothed velocity setpoint
         acc[i] = ff
         if math.isfinite(vel_sp[i]):
             z = i == 2

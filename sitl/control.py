@@ -30,7 +30,8 @@ from sitl._ctrl_layout import (
 )
 from sitl._jit import kernel
 from sitl._poscontrol import position_control
-from sitl._quat import wrap_pi
+from sitl._quat import qyaw, wrap_pi
+from sitl.physics import GROUNDED, POS, QUAT
 
 Vec3 = tuple[float, float, float]
 NAN3: Vec3 = (math.nan, math.nan, math.nan)
@@ -140,6 +141,10 @@ def controller_memory() -> np.ndarray:
     return c
 
 
+TAKEOFF_RISE = 0.2  # m, a position target this far above the ground vehicle means takeoff
+TAKEOFF_CLIMB_RATE = 0.1  # m/s, ... and so does a climb-rate setpoint beyond this
+
+
 @kernel
 def reset_memory(c: np.ndarray) -> None:
     """Clear integrators and outputs; the smoothed setpoints restart from the vehicle state."""
@@ -174,11 +179,34 @@ def extrapolate(sp: np.ndarray, mc: np.ndarray) -> np.ndarray:
 
 
 @kernel
+def wants_takeoff(x: np.ndarray, sp: np.ndarray) -> bool:
+    """The setpoint asks to leave the ground (PX4's takeoff thresholds, roughly)."""
+    z, vz, az = sp[SP_POS + 2], sp[SP_VEL + 2], sp[SP_ACC + 2]
+    if math.isfinite(z) and z < x[POS + 2] - TAKEOFF_RISE:
+        return True
+    if math.isfinite(vz) and vz < -TAKEOFF_CLIMB_RATE:
+        return True
+    return not math.isfinite(z) and not math.isfinite(vz) and math.isfinite(az) and az < 0.0
+
+
+@kernel
+def ground_idle(x: np.ndarray, c: np.ndarray, mc: np.ndarray) -> None:
+    """Landed and not taking off: motors at idle (MPC_THR_MIN), controller state cleared."""
+    reset_memory(c)
+    c[C_YAW_SP] = qyaw(x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3])
+    for i in range(4):
+        c[C_MOTOR_SP + i] = mc[P.MPC_THR_MIN]
+
+
+@kernel
 def controller_step(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray, dt: float):
     """One pass of the whole cascade: setpoint `sp` -> motor commands in `c`; ages `sp`."""
     eff = extrapolate(sp, mc)
-    position_control(x, c, eff, mc, dt)
-    attitude_rate_control(x, c, eff, mc, dt)
+    if x[GROUNDED] > 0.5 and not wants_takeoff(x, eff):
+        ground_idle(x, c, mc)
+    else:
+        position_control(x, c, eff, mc, dt)
+        attitude_rate_control(x, c, eff, mc, dt)
     sp[SP_AGE] += dt
 
 

@@ -62,6 +62,7 @@ class McParams:
     MPC_XY_CRUISE: float = bounded(5.0, gt=0)  # m/s, position-only (goto) setpoints
     MPC_ACC_HOR: float = bounded(3.0, gt=0)  # m/s^2, position-only (goto) setpoints
     MPC_ACC_HOR_MAX: float = bounded(5.0, gt=0)  # m/s^2, velocity-only setpoints
+    MPC_JERK_MAX: float = bounded(8.0, gt=0)  # m/s^3, velocity-only setpoints
     MPC_ACC_UP_MAX: float = bounded(4.0, gt=0)
     MPC_ACC_DOWN_MAX: float = bounded(3.0, gt=0)
     MPC_Z_VEL_MAX_UP: float = bounded(3.0, gt=0)
@@ -86,11 +87,12 @@ class McParams:
     MC_PITCHRATE_FF: float = bounded(0.0, ge=0)
     MC_PITCHRATE_K: float = bounded(1.0, ge=0)
     MC_PR_INT_LIM: float = bounded(0.3, ge=0)
-    MC_YAWRATE_P: float = bounded(0.2, ge=0)
+    # Tuned for the SIH airframe (PX4: P 0.2, FF 0): its small yaw authority and SIH_KDW
+    # damping made yaw lag ~15 deg behind a 1.2 rad/s ramp and overshoot steps by 11 deg;
+    # now ~0.1 deg and ~3 deg.
+    MC_YAWRATE_P: float = bounded(0.6, ge=0)
     MC_YAWRATE_I: float = bounded(0.1, ge=0)
     MC_YAWRATE_D: float = bounded(0.0, ge=0)
-    # tuned (PX4: 0): cancels the SIH_KDW yaw damping, so yaw follows the yaw-rate setpoint
-    # instead of lagging ~15 deg at 1.2 rad/s
     MC_YAWRATE_FF: float = bounded(0.09, ge=0)
     MC_YAWRATE_K: float = bounded(1.0, ge=0)
     MC_YR_INT_LIM: float = bounded(0.3, ge=0)
@@ -113,12 +115,13 @@ MPC_XY_P, MPC_Z_P, MPC_XY_VEL_P_ACC, MPC_XY_VEL_I_ACC, MPC_XY_VEL_D_ACC = range(
 MPC_Z_VEL_P_ACC, MPC_Z_VEL_I_ACC, MPC_Z_VEL_D_ACC = range(5, 8)
 MPC_THR_HOVER, MPC_THR_MIN, MPC_THR_MAX, MPC_THR_XY_MARG, MPC_TILTMAX_AIR = range(8, 13)
 MPC_XY_VEL_MAX, MPC_XY_CRUISE, MPC_ACC_HOR, MPC_ACC_HOR_MAX = range(13, 17)
-MPC_ACC_UP_MAX, MPC_ACC_DOWN_MAX, MPC_Z_VEL_MAX_UP, MPC_Z_VEL_MAX_DN = range(17, 21)
-MPC_YAWRAUTO_MAX, MC_ROLL_P, MC_PITCH_P, MC_YAW_P, MC_YAW_WEIGHT = range(21, 26)
-MC_ROLLRATE_MAX, MC_PITCHRATE_MAX, MC_YAWRATE_MAX = range(26, 29)
-MC_ROLLRATE_P = 29  # then _I, _D, _FF, _K, MC_RR_INT_LIM; pitch from 35, yaw from 41
+MPC_JERK_MAX = 17
+MPC_ACC_UP_MAX, MPC_ACC_DOWN_MAX, MPC_Z_VEL_MAX_UP, MPC_Z_VEL_MAX_DN = range(18, 22)
+MPC_YAWRAUTO_MAX, MC_ROLL_P, MC_PITCH_P, MC_YAW_P, MC_YAW_WEIGHT = range(22, 27)
+MC_ROLLRATE_MAX, MC_PITCHRATE_MAX, MC_YAWRATE_MAX = range(27, 30)
+MC_ROLLRATE_P = 30  # then _I, _D, _FF, _K, MC_RR_INT_LIM; pitch from 36, yaw from 42
 MC_RATE_BLOCK = 6  # fields per axis in the rate-controller block
-SWV_DRAG_FF, SWV_SP_EXTRAP, SWV_ATT_FF = 47, 48, 49
+SWV_DRAG_FF, SWV_SP_EXTRAP, SWV_ATT_FF = 48, 49, 50
 
 SIH_NAMES: tuple[str, ...] = tuple(f.name for f in fields(SihParams))
 MC_NAMES: tuple[str, ...] = tuple(f.name for f in fields(McParams))

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from sitl._jit import kernel
+from sitl._jit import cached_entry, kernel
 from sitl._quat import qmul, qnormalize, qrotate, qyaw
 from sitl.params import GRAVITY, SihParams
 
@@ -28,6 +28,7 @@ A_INERTIA, A_INERTIA_INV = 8, 17  # 3x3 row-major each
 AIRFRAME_SIZE = 26
 
 MAX_BODY_RATE = 6.0 * math.pi  # rad/s, SIH's clamp on the angular velocity
+PHYSICS_RATE_HZ = 250  # default integration rate
 
 
 def airframe_array(p: SihParams) -> np.ndarray:
@@ -123,10 +124,11 @@ def sih_step(x: np.ndarray, u_sp: np.ndarray, air: np.ndarray, dt: float) -> Non
         return
     x[GROUNDED] = 0.0
     acc = (ax, ay, az)
-    for i in range(3):
+    for i in range(3):  # Euler velocity, trapezoidal position (as SIH)
+        v_prev = x[VEL + i]
         x[ACC + i] = acc[i]
         x[VEL + i] += acc[i] * dt
-        x[POS + i] += x[VEL + i] * dt
+        x[POS + i] += 0.5 * (v_prev + x[VEL + i]) * dt
     x[POS + 2] = min(x[POS + 2], 0.0)
     rate_dot = (dwx, dwy, dwz)
     for i in range(3):
@@ -137,3 +139,28 @@ def sih_step(x: np.ndarray, u_sp: np.ndarray, air: np.ndarray, dt: float) -> Non
     k = 0.5 * dt * (math.sin(ang) / ang if ang > 1e-12 else 1.0)
     nw, nx, ny, nz = qmul(qw, qx, qy, qz, math.cos(ang), k * wx, k * wy, k * wz)
     x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3] = qnormalize(nw, nx, ny, nz)
+
+
+def _make_open_loop(digest: str):
+    def open_loop(x: np.ndarray, u: np.ndarray, air: np.ndarray, dt: float, n: int) -> None:
+        if len(digest) == 0:  # the kernel digest keys numba's cache (see sitl._jit)
+            return
+        for _ in range(n):
+            sih_step(x, u, air, dt)
+
+    return open_loop
+
+
+_open_loop = cached_entry(_make_open_loop)
+
+
+def fly_open_loop(
+    x: np.ndarray, motors: tuple[float, float, float, float], sih: SihParams, duration: float
+) -> np.ndarray:
+    """The state after `duration` s at fixed motor commands, no controller (airframe checks)."""
+    out = x.copy()
+    n = round(duration * PHYSICS_RATE_HZ)
+    _open_loop(
+        out, np.asarray(motors, dtype=np.float64), airframe_array(sih), 1.0 / PHYSICS_RATE_HZ, n
+    )
+    return out
