@@ -6,8 +6,10 @@ import json
 import struct
 import threading
 import time
+from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
 from websockets.sync.client import connect
 
 from bridge.errors import SwerveError
@@ -109,8 +111,8 @@ def _advertised(ws, topics: set[str]) -> dict[str, dict]:
     return channels
 
 
-def test_live_server_serves_recorder_channels() -> None:
-    recorder = Recorder.open(foxglove_port=18901)
+def test_live_server_serves_recorder_channels(tmp_path: Path) -> None:
+    recorder = Recorder.open(tmp_path / "both.mcap", foxglove_port=18901)
     stop = threading.Event()
 
     def produce() -> None:
@@ -148,7 +150,10 @@ def test_live_server_serves_recorder_channels() -> None:
     finally:
         stop.set()
         producer.join()
-        recorder.close()
+        stats = recorder.close()
+    with open(tmp_path / "both.mcap", "rb") as f:  # the same messages also went to the file
+        summary = make_reader(f).get_summary()
+    assert summary.statistics.message_count == stats.messages > 0
 
 
 def test_busy_port_is_one_line_error() -> None:
