@@ -35,6 +35,10 @@ def add_parsers(subparsers: Any) -> None:
         metavar="NAME=VALUE",
         help="set an autopilot parameter at boot (repeatable)",
     )
+    # Perception and truth on Zenoh, and --follow (sitl/perception_pub.py).
+    p.add_argument("--zenoh", metavar="ENDPOINT", help="Zenoh endpoint (tcp/127.0.0.1:7447+I)")
+    p.add_argument("--router", metavar="ENDPOINT", help="publish through a zenohd router instead")
+    p.add_argument("--follow", metavar="URL", help="no own physics: sense around this autopilot")
     p.set_defaults(func=run_sitl)
 
 
@@ -85,8 +89,16 @@ def run_sitl(args: argparse.Namespace) -> int:
         signing_key=signing_secret(args.signing_key) if args.signing_key is not None else None,
         home=parse_home(args.home) if args.home else Home(),
     )
+    if args.follow:
+        from sitl.perception_pub import run_follow
+
+        return run_follow(scenario, args.follow, args.instance, args.zenoh, args.router)
     node = SitlNode(scenario, config)
+    perception = None
     try:
+        from sitl.perception_pub import PerceptionService
+
+        perception = PerceptionService(node, args.instance, args.zenoh, args.router)
         store = node.autopilot.params
         for name, value in params.items():
             if name not in store:
@@ -97,5 +109,7 @@ def run_sitl(args: argparse.Namespace) -> int:
         print(node.banner(), flush=True)
         node.run()
     finally:
+        if perception is not None:
+            perception.close()
         node.close()
     return 0
