@@ -261,3 +261,110 @@ def request_reset(session: Any, vehicle: str, scenario: Scenario, timeout: float
             return
         raise SwerveError(f"sim/reset: {reply.err.payload.to_bytes().decode(errors='replace')}")
     raise SwerveError(f"sim/reset: {key}: no simulator answered within {timeout:g} s")
+
+
+def attach_to_node(node: Any, session: Any, vehicle: str) -> PerceptionPublisher:
+    """Publish a running `SitlNode`'s perception and truth, and serve its `sim/reset`.
+
+    The reset runs on the node's loop thread (`call_soon`); the query is answered once it
+    has happened, so a batch runner's next trial starts from the new scenario.
+    """
+    import threading
+
+    sim = node.sim
+    publisher = PerceptionPublisher(session, vehicle, sim.scenario)
+    node.add_step_listener(lambda info: publisher.on_step_info(info, sim.world, sim.sensor))
+
+    def reset(scenario: Scenario) -> None:
+        done = threading.Event()
+
+        def on_loop() -> None:
+            node.reset(scenario)
+            publisher.reset(scenario)
+            done.set()
+
+        node.call_soon(on_loop)
+        if not done.wait(5.0):
+            raise SwerveError("sim/reset: the simulator loop did not take the reset within 5 s")
+
+    publisher.serve_reset(reset)
+    return publisher
+
+
+class PerceptionService:
+    """The Zenoh side of `swerve sitl`: hub session + publisher; `close()` undoes both."""
+
+    def __init__(self, node: Any, instance: int, endpoint: str | None, router: str | None):
+        from bridge.zenoh import SessionConfig, default_endpoint, open_session, vehicle_name
+
+        listen = endpoint or default_endpoint(instance)
+        self.session = open_session(SessionConfig(listen=(listen,), router=router))
+        self.endpoint = router or listen
+        self.publisher = attach_to_node(node, self.session, vehicle_name(instance))
+
+    def close(self) -> None:
+        self.publisher.close()
+        self.session.close()
+
+
+FOLLOW_WORLD_STEP = 0.02  # s: obstacles move in steps no longer than this (border reflections)
+
+
+def run_follow(
+    scenario: Scenario,
+    url: str,
+    instance: int,
+    endpoint: str | None,
+    router: str | None,
+    stop: Any = None,
+) -> int:
+    """`swerve sitl --follow URL`: virtual obstacles and a virtual sensor around a real vehicle.
+
+    The world's clock is the external autopilot's (LOCAL_POSITION_NED time_boot_ms, from its
+    first message on), so the frames pair with the telemetry `swerve fly` reads from it.
+    """
+    import signal
+    import threading
+
+    from bridge.mavlink import open_connection, wait_heartbeat
+    from bridge.zenoh import SessionConfig, default_endpoint, open_session, vehicle_name
+
+    stop = stop or threading.Event()
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: stop.set())
+    conn = open_connection(url)
+    listen = endpoint or default_endpoint(instance)
+    session = open_session(SessionConfig(listen=(listen,), router=router))
+    publisher = PerceptionPublisher(session, vehicle_name(instance), scenario)
+    world, sensor = World(scenario), RaySensor(scenario.sensor)
+    try:
+        heartbeat = wait_heartbeat(conn, url, timeout=30.0)
+        target = heartbeat.get_srcSystem()
+        print(
+            f"swerve sitl: following system {target} on {url} | perception on {router or listen}"
+            f" | scenario {scenario.name}",
+            flush=True,
+        )
+        yaw = (0.0, 0.0)
+        t0: float | None = None
+        while not stop.is_set():
+            msg = conn.recv_match(
+                type=["LOCAL_POSITION_NED", "ATTITUDE"], blocking=True, timeout=0.2
+            )
+            if msg is None or msg.get_srcSystem() != target:
+                continue
+            if msg.get_type() == "ATTITUDE":
+                yaw = (msg.yaw, msg.yawspeed)
+                continue
+            t = msg.time_boot_ms / 1000.0
+            t0 = t if t0 is None else t0
+            while world.time + 1e-9 < t - t0:
+                world.step(min(FOLLOW_WORLD_STEP, t - t0 - world.time))
+            pose = Pose(t, msg.x, msg.y, yaw[0], msg.vx, msg.vy, yaw[1], -msg.z)
+            publisher.on_pose(pose, world, sensor)
+    finally:
+        publisher.close()
+        session.close()
+        conn.close()
+    return 0

@@ -178,6 +178,10 @@ class VehicleLink(ABC):
     def close(self) -> None:
         """Release the transport."""
 
+    def request_streams(self, rates: dict[int, float]) -> None:
+        """Ask for these message rates (Hz, 0 = off) on our link, where the transport can."""
+        return None
+
     def set_message_hook(self, hook: Callable[[bytes, bool], None] | None) -> None:
         """Called with each raw message (bytes, outgoing?) for the flight log; optional."""
         return None

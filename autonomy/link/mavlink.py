@@ -10,6 +10,7 @@ Single-threaded on purpose: the node calls `poll` and nothing races its state.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import struct
 import time
@@ -98,19 +99,21 @@ class MavlinkLink(VehicleLink):
 
     # -- receiving --------------------------------------------------------------------------
     def poll(self, timeout: float) -> bool:
-        """Handle every pending message; block up to `timeout` s only while nothing came."""
+        """Handle every pending message, waiting up to `timeout` s for the first one.
+
+        Returns True if new telemetry (LOCAL_POSITION_NED) came.
+        """
         before = self.counters.telemetry_received
-        deadline = time.monotonic() + timeout
-        while True:
-            msg = self.conn.recv_msg()
-            if msg is not None:
-                self._handle(msg)
-                continue
-            if self.counters.telemetry_received != before:
-                return True
-            left = deadline - time.monotonic()
-            if left <= 0 or not self.conn.select(left):
-                return self.counters.telemetry_received != before
+        if not self._drain() and timeout > 0 and self.conn.select(timeout):
+            self._drain()
+        return self.counters.telemetry_received != before
+
+    def _drain(self) -> int:
+        handled = 0
+        while (msg := self.conn.recv_msg()) is not None:
+            self._handle(msg)
+            handled += 1
+        return handled
 
     def _handle(self, msg) -> None:
         if self._hook is not None and msg.get_type() != "BAD_DATA":
@@ -245,10 +248,12 @@ class MavlinkLink(VehicleLink):
                 self.poll(left)
         return {n: self._params[n] for n in names if n in self._params}
 
-    def request_message_interval(self, message_id: int, hz: float) -> int:
-        """SET_MESSAGE_INTERVAL (511): `hz` <= 0 stops the stream, as PX4 does with -1."""
-        interval = -1.0 if hz <= 0 else 1e6 / hz
-        return self.command(511, (float(message_id), interval), timeout=1.5)
+    def request_streams(self, rates: dict[int, float]) -> None:
+        """SET_MESSAGE_INTERVAL (511) per message; -1 stops a stream, as on PX4."""
+        for message_id, hz in rates.items():
+            interval = -1.0 if hz <= 0 else 1e6 / hz
+            with contextlib.suppress(LinkError):  # an autopilot without the stream: fine
+                self.command(511, (float(message_id), interval), timeout=1.0)
 
 
 def _type_mask(setpoint: Setpoint) -> int:
