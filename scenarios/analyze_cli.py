@@ -16,6 +16,7 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("flight", type=Path, help="the flight log (.mcap)")
     parser.add_argument("--plot", type=Path, metavar="PNG", help="write a picture of the flight")
+    parser.add_argument("--gif", type=Path, metavar="GIF", help="write an animation of the flight")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument(
         "--recover",
@@ -53,4 +54,10 @@ def run(args: argparse.Namespace) -> int:
         plot_flight(log, report, args.plot)
         if not args.json:
             print(f"{'plot':<16}  {args.plot}")
+    if args.gif is not None:
+        from scenarios.analyze_plot import animate_flight
+
+        animate_flight(log, args.gif)
+        if not args.json:
+            print(f"{'animation':<16}  {args.gif}")
     return 0

@@ -107,3 +107,43 @@ def _obstacle_tracks(ax: Any, log: FlightLog, line_collection: Any) -> None:
         last = log.obstacles[-1, j]
         if np.isfinite(last).all():
             ax.add_patch(Circle((last[1], last[0]), log.radii[j], color="tab:red", alpha=0.5))
+
+
+def animate_flight(log: FlightLog, out: str | Path, fps: int = 10, max_frames: int = 100) -> Path:
+    """`--gif`: the flight from above, obstacles and vehicle moving, the path drawn so far."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    out = Path(out)
+    frames = np.unique(np.linspace(0, len(log.t) - 1, min(max_frames, len(log.t))).astype(int))
+    scenario = log.scenario
+    north, east = scenario.map.size
+    fig, ax = plt.subplots(figsize=(5, 5), dpi=80)
+    ax.set_xlim(0, east)
+    ax.set_ylim(0, north)
+    ax.set_aspect("equal")
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+    gx, gy = scenario.vehicle.goal
+    ax.plot(gy, gx, "*", color="gold", mec="black", ms=14)
+    (path,) = ax.plot([], [], color="tab:blue", lw=1.5)
+    size = (72.0 * 5 / east) ** 2  # marker area for 1 m radius at this scale (pt^2)
+    obstacles = ax.scatter([], [], s=[], color="tab:red", alpha=0.6)
+    vehicle = ax.scatter([], [], s=[size * log.vehicle_radius**2], color="tab:blue")
+    title = ax.set_title("")
+
+    def draw(i: int) -> tuple:
+        path.set_data(log.position[: i + 1, 1], log.position[: i + 1, 0])
+        obstacles.set_offsets(log.obstacles[i][:, ::-1])
+        obstacles.set_sizes(size * log.radii**2)
+        vehicle.set_offsets(log.position[i : i + 1, ::-1])
+        title.set_text(f"t = {log.t[i]:5.1f} s")
+        return path, obstacles, vehicle, title
+
+    animation = FuncAnimation(fig, draw, frames=frames.tolist(), blit=False)
+    animation.save(out, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return out

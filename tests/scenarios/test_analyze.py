@@ -206,3 +206,10 @@ def test_recover_then_analyze(success: tuple[Path, FlightTruth], tmp_path: Path,
     assert "cut short" in captured.err
     assert json.loads(captured.out)["outcome"] in ("success", "timeout")
     assert (tmp_path / "killed.recovered.mcap").exists()
+
+
+def test_gif_animation(success: tuple[Path, FlightTruth], tmp_path: Path) -> None:
+    from scenarios.analyze_plot import animate_flight
+
+    gif = animate_flight(load_flight(success[0]), tmp_path / "flight.gif", max_frames=4)
+    assert gif.read_bytes()[:6] == b"GIF89a"
