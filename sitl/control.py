@@ -136,8 +136,10 @@ def hold(position: Vec3, yaw: float = math.nan) -> Setpoint:
 
 def controller_memory() -> np.ndarray:
     """Fresh controller memory: integrators zero, smoothed setpoints unset."""
-    c = np.zeros(CTRL_SIZE)
-    reset_memory(c)
+    c = np.zeros(CTRL_SIZE)  # as reset_memory leaves it, without a jit call from Python
+    c[C_VEL_SP : C_VEL_SP + 3] = math.nan
+    c[C_ZD_PREV : C_ZD_PREV + 3] = math.nan
+    c[C_YAW_SP] = math.nan
     return c
 
 

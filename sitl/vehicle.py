@@ -12,9 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sitl._ctrl_layout import C_MOTOR_SP, C_YAW_SP, SP_AGE
+from sitl._ctrl_layout import C_MOTOR_SP, C_YAW_SP, SP_ACC, SP_AGE, SP_POS, SP_VEL, SP_YAWRATE
 from sitl._jit import cached_entry
-from sitl._quat import qyaw
 from sitl.control import Setpoint, controller_memory, controller_step, hold, reset_memory
 from sitl.params import McParams, SihParams, mc_array
 from sitl.physics import (
@@ -31,6 +30,12 @@ from sitl.physics import (
 )
 
 Vec3 = tuple[float, float, float]
+
+
+def _yaw_of(q: tuple[float, ...]) -> float:
+    """ZYX Euler yaw of a w, x, y, z quaternion."""
+    w, x, y, z = (float(v) for v in q)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 @dataclass(frozen=True)
@@ -51,8 +56,7 @@ class VehicleState:
     @property
     def yaw(self) -> float:
         """Heading in rad, from north towards east."""
-        w, x, y, z = self.attitude
-        return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return _yaw_of(self.attitude)
 
 
 def _make_run(digest: str):
@@ -80,6 +84,15 @@ def _make_run(digest: str):
 
 
 _run = cached_entry(_make_run)
+
+
+def _is_position_hold(sp: np.ndarray) -> bool:
+    """A full position (and maybe yaw), nothing that moves it."""
+    return bool(
+        np.all(np.isfinite(sp[SP_POS : SP_POS + 3]))
+        and not np.any(np.isfinite(sp[SP_VEL : SP_ACC + 3]))
+        and not math.isfinite(sp[SP_YAWRATE])
+    )
 
 
 def _tuple(a: np.ndarray) -> tuple[float, ...]:
@@ -153,9 +166,10 @@ class Vehicle:
     def step(self, setpoint: Setpoint | None, duration: float) -> None:
         """Fly `setpoint` for `duration` s (a whole number of physics steps).
 
-        None holds the current target: the last full position target if there was one,
-        else the position and heading the vehicle has now. A setpoint equal to the one in
-        force keeps its age, so a trajectory sample is extrapolated from when it first came.
+        None holds the current target: the setpoint in force if it is a plain position hold,
+        else the position the vehicle has now and the heading it is turning to. A setpoint
+        equal to the one in force keeps its age, so a trajectory sample is extrapolated from
+        when it first came.
         """
         n = round(duration * self.rate_hz)
         if n < 0 or abs(n - duration * self.rate_hz) > 1e-6:
@@ -167,7 +181,7 @@ class Vehicle:
             # a repeated setpoint (MAVSDK re-sends at 20 Hz) keeps its age for extrapolation
             if not np.array_equal(new[:SP_AGE], self._sp[:SP_AGE], equal_nan=True):
                 self._sp = new
-        elif not np.all(np.isfinite(self._sp[0:3])) or np.any(np.isfinite(self._sp[3:9])):
+        elif not _is_position_hold(self._sp):
             self._sp = hold(self._position(), self._yaw()).as_array()
         _run(self._x, self._c, self._sp, self._air, self._mc_arr, self.dt, n, self._armed)
         self._steps += n
@@ -180,7 +194,7 @@ class Vehicle:
         ys = float(self._c[C_YAW_SP])
         if math.isfinite(ys):
             return ys
-        return float(qyaw(*self._x[QUAT : QUAT + 4]))
+        return _yaw_of(tuple(self._x[QUAT : QUAT + 4]))
 
     @property
     def state(self) -> VehicleState:

@@ -190,6 +190,9 @@ def test_none_holds_the_last_position_target() -> None:
     v.step(None, 4.0)  # after a velocity setpoint: brakes and holds about there
     assert np.linalg.norm(np.subtract(v.state.position, here)) < 1.5
     assert np.linalg.norm(v.state.velocity) < 0.05
+    v.step(Setpoint(position=v.state.position, yaw_rate=1.0), 0.5)
+    v.step(None, 2.0)  # a spinning hold stops spinning
+    assert abs(v.state.angular_velocity[2]) < 0.05
 
 
 def test_set_params_takes_effect_in_flight() -> None:
