@@ -160,7 +160,7 @@ class MavlinkLink:
         mav.expected_length = mavlink.HEADER_LEN_V1 + 2
         good = []
         for msg in msgs:
-            if msg is None or msg.get_type() in ("BAD_DATA", "UNKNOWN"):
+            if msg is None or isinstance(msg, (mavlink.MAVLink_bad_data, mavlink.MAVLink_unknown)):
                 if msg is None or not str(getattr(msg, "reason", "")).startswith("Invalid sig"):
                     self.stats.garbage += 1
                 continue

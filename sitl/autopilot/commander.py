@@ -337,9 +337,12 @@ class Commander:
         self._nav_mode = mode
         if mode == modes.TAKEOFF:
             alt = self._takeoff_alt if self._takeoff_alt is not None else self.ap.MIS_TAKEOFF_ALT
-            self._nav = Takeoff(p, yaw, alt) if self.landed else Loiter(p, yaw)
             if self.landed:
+                self._nav = Takeoff(p, yaw, alt)
                 self.say(f"Takeoff to {alt:.1f} m above home")
+            else:  # already flying: PX4 goes straight on to Hold
+                self.user_mode = self._nav_mode = modes.LOITER
+                self._nav = Loiter(p, yaw)
         elif mode == modes.LAND:
             self._nav = Land(p, yaw)
         elif mode == modes.RTL:
