@@ -116,6 +116,11 @@ class Setpoint:
             yaw_rate=pick(IGNORE_YAW_RATE, yaw_rate),
         )
 
+    @classmethod
+    def hold(cls, position: Vec3, yaw: float = math.nan) -> Setpoint:
+        """Hold `position` (local NED) and `yaw` (NaN: keep the current heading target)."""
+        return cls(position=position, yaw=yaw)
+
     @property
     def has_position(self) -> bool:
         """Every position component is set (a full position hold target)."""
@@ -131,7 +136,7 @@ class Setpoint:
 
 def hold(position: Vec3, yaw: float = math.nan) -> Setpoint:
     """Hold `position` (local NED) and `yaw` (NaN: keep the current heading target)."""
-    return Setpoint(position=position, yaw=yaw)
+    return Setpoint.hold(position, yaw)
 
 
 def controller_memory() -> np.ndarray:
@@ -210,8 +215,3 @@ def controller_step(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray
         position_control(x, c, eff, mc, dt)
         attitude_rate_control(x, c, eff, mc, dt)
     sp[SP_AGE] += dt
-
-
-def motor_commands(c: np.ndarray) -> np.ndarray:
-    """A view of the four motor commands in the controller memory."""
-    return c[C_MOTOR_SP : C_MOTOR_SP + 4]

@@ -73,6 +73,11 @@ def test_hold_is_a_position_setpoint() -> None:
     assert sp.has_position and sp.yaw == 0.5
     assert not any(math.isfinite(v) for v in (*sp.velocity, *sp.acceleration, sp.yaw_rate))
     assert not Setpoint(position=(1.0, math.nan, -3.0)).has_position
+    assert np.array_equal(
+        Setpoint.hold((1.0, 2.0, -3.0)).as_array(),
+        hold((1.0, 2.0, -3.0)).as_array(),
+        equal_nan=True,
+    )
 
 
 def test_setpoint_rejects_infinities_and_bad_lengths() -> None:
