@@ -149,6 +149,10 @@ class Planner(ABC):
     def _plan(self, request: PlanRequest) -> Trajectory | None:
         """The algorithm: a collision-free trajectory, or None when there is none."""
 
+    def _fallback(self, request: PlanRequest) -> Trajectory | None:
+        """What to fly when `_plan` found nothing safe; None means brake to a stop."""
+        return None
+
     def plan(self, request: PlanRequest) -> PlanResult:
         trajectory = self._plan(request)
         if trajectory is not None:
@@ -157,7 +161,9 @@ class Planner(ABC):
         speed = float(np.linalg.norm(request.velocity))
         if speed <= self.limits.rest_speed:
             self._failures += 1
-        fallback = brake_trajectory(request.time, request.position, request.velocity, self.limits)
+        fallback = self._fallback(request) or brake_trajectory(
+            request.time, request.position, request.velocity, self.limits
+        )
         deadlock = self._failures >= self.limits.deadlock_replans
         return PlanResult("no_plan", fallback, self._failures, deadlock)
 
