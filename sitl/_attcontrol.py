@@ -103,8 +103,10 @@ def thrust_to_attitude(c: np.ndarray) -> float:
     # body x = y_C x body_z, y_C the desired heading rotated by pi/2 in the horizontal plane
     cx, cy = -math.sin(yaw), math.cos(yaw)
     xx, xy, xz = cy * zz, -cx * zz, cx * zy - cy * zx
-    if zz < 0.0:
+    if zz < 0.0:  # keep the nose to the front while upside down
         xx, xy, xz = -xx, -xy, -xz
+    if abs(zz) < 1e-6:  # thrust exactly horizontal: x axis straight down (PX4's corner case)
+        xx, xy, xz = 0.0, 0.0, 1.0
     n = math.sqrt(xx * xx + xy * xy + xz * xz)
     xx, xy, xz = xx / n, xy / n, xz / n
     yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx

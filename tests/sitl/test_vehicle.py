@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sitl.control import Setpoint, hold
 from sitl.params import GRAVITY, McParams, SihParams
@@ -229,3 +231,29 @@ def test_duration_must_be_whole_steps() -> None:
         v.step(None, 0.001)
     v.step(None, 0.0)
     assert v.state.time == 0.0
+
+
+component = st.one_of(st.just(NAN), st.floats(-30.0, 30.0))
+setpoints = st.builds(
+    Setpoint,
+    position=st.tuples(component, component, st.one_of(st.just(NAN), st.floats(-20.0, 0.0))),
+    velocity=st.tuples(component, component, component),
+    acceleration=st.tuples(component, component, component),
+    yaw=st.one_of(st.just(NAN), st.floats(-10.0, 10.0)),
+    yaw_rate=st.one_of(st.just(NAN), st.floats(-5.0, 5.0)),
+)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(setpoints, min_size=1, max_size=8))
+def test_any_setpoint_sequence_keeps_the_state_finite_and_above_ground(sequence) -> None:
+    v = Vehicle(mc=McParams(MPC_TILTMAX_AIR=80.0))
+    v.arm()
+    v.step(hold((0.0, 0.0, -5.0), 0.0), 2.0)
+    for sp in sequence:
+        v.step(sp, 0.5)
+        s = v.state
+        values = (*s.position, *s.velocity, *s.attitude, *s.angular_velocity, *s.motors)
+        assert all(math.isfinite(x) for x in values)
+        assert s.position[2] <= 0.0
+        assert all(0.0 <= u <= 1.0 for u in s.motors)
