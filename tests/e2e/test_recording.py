@@ -1,0 +1,160 @@
+"""A real flight round-trips through its MCAP log: `swerve fly --record` against
+`swerve sitl --lockstep` (instance 40, Zenoh tcp/127.0.0.1:17450), then `swerve analyze`."""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from pymavlink.dialects.v20 import common as mavlink
+
+from bridge.schemas import TOPICS, SimTruth
+from scenarios.cli import main
+
+SWERVE = Path(sys.executable).parent / "swerve"
+INSTANCE, ZENOH, GCS_PORT = 40, "tcp/127.0.0.1:17450", 14690
+SCENARIO = {
+    "name": "e2e-recording",
+    "seed": 11,
+    "map": {"size": [30.0, 30.0]},
+    "obstacles": {"items": [{"position": [15.0, 22.0], "velocity": [0.5, 0.0], "radius": 1.0}]},
+    "vehicle": {"start": [4.0, 6.0], "goal": [24.0, 6.0], "max_speed": 4.0},
+    "run": {"timeout": 40.0, "goal_tolerance": 1.0, "dt": 0.1},
+}
+
+
+def _stop(process: subprocess.Popen) -> None:
+    if process.poll() is None:
+        process.send_signal(2)
+        try:
+            process.wait(5.0)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(5.0)
+
+
+@pytest.fixture(scope="module")
+def flight(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, str]]:
+    out = tmp_path_factory.mktemp("recording")
+    scenario = out / "scenario.yaml"
+    scenario.write_text(yaml.safe_dump(SCENARIO))
+    mcap = out / "flight.mcap"
+    fly = subprocess.Popen(
+        [str(SWERVE), "fly", "--connect", f"udpin://127.0.0.1:{14540 + INSTANCE}",
+         "--instance", str(INSTANCE), "--scenario", str(scenario), "--zenoh", ZENOH,
+         "--timeout", "30", "--hover", "--record", str(mcap)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+    sitl = subprocess.Popen(
+        [str(SWERVE), "sitl", str(scenario), "--lockstep", "--instance", str(INSTANCE),
+         "--zenoh", ZENOH, "--gcs-port", str(GCS_PORT)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    try:
+        output, _ = fly.communicate(timeout=120.0)
+    finally:
+        _stop(fly)
+        _stop(sitl)
+    lines = [line for line in output.splitlines() if line.startswith("fly: outcome=")]
+    assert lines, output[-2000:]
+    summary = dict(part.split("=", 1) for part in lines[-1][5:].split() if "=" in part)
+    return mcap, summary
+
+
+def _read(path: Path) -> tuple[dict, list]:
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        messages = [(c.topic, m) for _s, c, m in reader.iter_messages()]
+    return summary, messages
+
+
+def test_every_channel_present_with_its_schema(flight: tuple[Path, dict]) -> None:
+    summary, _messages = _read(flight[0])
+    channels = {c.topic: c for c in summary.channels.values()}
+    counts = summary.statistics.channel_message_counts
+    for suffix, cls in TOPICS.items():
+        channel = channels[f"swerve/v{INSTANCE}/{suffix}"]
+        assert summary.schemas[channel.schema_id].name == cls.JSON_SCHEMA["title"]
+    for suffix in ("sim/truth", "perception/scan", "perception/detections"):
+        assert counts[channels[f"swerve/v{INSTANCE}/{suffix}"].id] > 10
+    assert channels["/mavlink"].metadata["dialect"]
+    assert counts[channels["/mavlink"].id] > 100 and counts[channels["/scenario"].id] == 1
+    assert counts[channels["/viz/obstacles"].id] > 10
+
+
+def _independent(path: Path, goal_tolerance: float) -> tuple[float, float]:
+    """Path length and min clearance from /sim/truth, the window found with pymavlink."""
+    _summary, messages = _read(path)
+    parser = mavlink.MAVLink(None)
+    offboard = math.inf
+    for topic, message in messages:
+        if topic == "/mavlink" and math.isinf(offboard):
+            for msg in parser.parse_buffer(bytearray(message.data)) or []:
+                if (
+                    msg.get_type() == "HEARTBEAT"
+                    and msg.autopilot == 12
+                    and (msg.custom_mode >> 16 & 0xFF) == 6
+                ):
+                    offboard = min(offboard, message.log_time * 1e-9)
+    truths = sorted(
+        (SimTruth.from_json(m.data) for t, m in messages if t == f"swerve/v{INSTANCE}/sim/truth"),
+        key=lambda tr: tr.stamp,
+    )
+    goal = np.array(SCENARIO["vehicle"]["goal"])
+    inside, end = [], math.inf
+    for truth in truths:
+        if truth.stamp < offboard - 1e-9 or truth.stamp > end:
+            continue
+        inside.append(truth)
+        if np.linalg.norm(np.array(truth.vehicle.position) - goal) <= goal_tolerance:
+            end = truth.stamp
+    xy = np.array([tr.vehicle.position for tr in inside])
+    length = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    clearance = min(
+        float(
+            np.min(np.hypot(*(tr.obstacle_positions - tr.vehicle.position).T) - tr.obstacle_radii)
+        )
+        - tr.vehicle.radius
+        for tr in inside
+    )
+    return length, clearance
+
+
+def test_analyze_agrees_with_the_flight(flight: tuple[Path, dict], tmp_path: Path, capsys) -> None:
+    path, reported = flight
+    png = tmp_path / "flight.png"
+    assert main(["analyze", str(path), "--json", "--plot", str(png)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert reported["outcome"] == "success"
+    assert report["outcome"] == reported["outcome"]
+    length, clearance = _independent(path, SCENARIO["run"]["goal_tolerance"])
+    assert report["path_length_m"] == pytest.approx(length, rel=1e-9)
+    assert report["min_clearance_m"] == pytest.approx(clearance, rel=1e-9)
+    assert report["path_length_m"] == pytest.approx(float(reported["path_m"]), rel=0.1)
+    assert report["time_in_mode_s"].get("OFFBOARD", 0.0) > 1.0
+    assert report["setpoints"]["rate_hz"] > 5.0
+    header = png.read_bytes()[:24]
+    assert header[:8] == b"\x89PNG\r\n\x1a\n"
+    assert struct.unpack(">II", header[16:24]) == (1400, 700)
+
+
+def test_corrupted_log_is_one_line_error(flight: tuple[Path, dict], tmp_path: Path, capsys) -> None:
+    summary, _messages = _read(flight[0])
+    chunk = summary.chunk_indexes[len(summary.chunk_indexes) // 2]
+    middle = chunk.chunk_start_offset + chunk.chunk_length // 2
+    data = bytearray(flight[0].read_bytes())
+    data[middle : middle + 64] = bytes(64)
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    assert main(["analyze", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"swerve: {bad}:") and "\n" not in err
