@@ -1,9 +1,11 @@
 """PX4 mc_att_control + mc_rate_control + control allocation for quad-X, jitted.
 
 Thrust vector and yaw -> attitude setpoint (ControlMath::thrustToAttitude) -> attitude P with
-reduced/full attitude mixing by MC_YAW_WEIGHT (AttitudeControl.cpp) -> body rates limited by
-MC_*RATE_MAX -> rate PID with K gain and integrator fade (RateControl.cpp) -> normalised
-torques -> motor outputs with roll/pitch priority over yaw and thrust (airmode off).
+reduced/full attitude mixing by MC_YAW_WEIGHT (AttitudeControl.cpp), plus the yaw-rate
+feed-forward and (swerve's, SWV_ATT_FF) the tilt rate of the attitude setpoint -> body rates
+limited by MC_*RATE_MAX -> rate PID with K gain and integrator fade (RateControl.cpp) ->
+normalised torques -> motor outputs with roll/pitch priority over yaw and thrust (airmode
+off).
 
 Yaw setpoints move at most min(MPC_YAWRAUTO_MAX, MC_YAWRATE_MAX); yaw-rate setpoints and
 the yaw rate command are clamped to the same limit.

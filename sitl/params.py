@@ -2,9 +2,11 @@
 
 `SihParams` describes the simulated airframe (PX4's simulator_sih), `McParams` the
 multicopter controller cascade. PX4 stores angles and angular rates of the MPC_/MC_ limits in
-degrees (MPC_TILTMAX_AIR, MPC_YAWRAUTO_MAX, MC_*RATE_MAX): so do we. The jitted controller
-reads `McParams` from a flat float64 array; its index constants follow the field order and
-are checked against it by the tests.
+degrees (MPC_TILTMAX_AIR, MPC_YAWRAUTO_MAX, MC_*RATE_MAX): so do we. Two defaults differ
+from PX4's, tuned for the SIH airframe (MC_YAWRATE_P, MC_YAWRATE_FF), and three SWV_*
+parameters are swerve's own feed-forwards (PX4 has none of the kind; 0 turns each off).
+The jitted controller reads `McParams` from a flat float64 array; its index constants follow
+the field order and are checked against it by the tests.
 """
 
 from __future__ import annotations
