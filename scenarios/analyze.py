@@ -4,7 +4,8 @@ The trial window runs from the switch to OFFBOARD (or the first truth sample, if
 has no modes) to the trial's first event: success (the vehicle within `goal_tolerance` of
 the goal), a static or dynamic collision (recorded contacts, and contacts recomputed from
 the truth), deadlock (the planner said so) or timeout (`run.timeout` s in the window).
-Path length and clearance are taken over that window, from `sim/truth`; the setpoint
+Path length and clearance are taken over that window (closed by the first truth sample at
+or after the event), from `sim/truth`; the setpoint
 stream, tracking error and field-of-view shares over the whole flight after the switch to
 OFFBOARD, and the time in each mode over the whole log. Field names follow the result
 columns of `swerve run` (`outcome`, `time_s`, `path_length_m`, `min_clearance_m`).
@@ -229,7 +230,10 @@ def analyze(log: FlightLog) -> FlightReport:
         end = float(log.t[-1])
         outcome = reported if reported in OUTCOMES else "timeout"
     last = float(max(log.t[-1], end))
-    window = (log.t >= start - 1e-9) & (log.t <= end + 1e-9)
+    # up to the first truth sample at or after the event: a contact found between samples
+    # (the simulator checks at its physics rate) then shows in the clearance
+    closing = log.t[log.t >= end - 1e-9]
+    window = (log.t >= start - 1e-9) & (log.t <= (closing[0] if len(closing) else end) + 1e-9)
     path = log.position[window]
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if len(path) > 1 else 0.0
     clearance = clearance_series(log)[window]
