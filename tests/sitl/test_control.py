@@ -11,6 +11,7 @@ import pytest
 from bridge.errors import SwerveError
 from sitl import params as P
 from sitl.control import (
+    FORCE_SET,
     MASK_ACCELERATION,
     MASK_BODY_VELOCITY_YAW_RATE,
     MASK_POSITION,
@@ -64,8 +65,8 @@ def test_type_mask_bits_are_per_component() -> None:
 
 
 def test_force_setpoints_are_not_flown_as_accelerations() -> None:
-    sp = Setpoint.from_type_mask(0x0200 | 0x0C3F & ~0x0200, *FIELDS)
-    assert not any(set_mask(sp)[6:9])
+    sp = Setpoint.from_type_mask(MASK_ACCELERATION | FORCE_SET, *FIELDS)
+    assert not any(set_mask(sp))  # PX4 flies no force setpoints
 
 
 def test_hold_is_a_position_setpoint() -> None:
