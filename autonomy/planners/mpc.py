@@ -3,7 +3,8 @@
 Double-integrator model (eq. 10) over a horizon of 25 x 0.1 s, eliminated into the
 accelerations (single shooting, so the cost of eq. 16 is an exact, constant quadratic).
 Collision constraints (eq. 15) against the 5 nearest tracks under constant-velocity
-prediction and against the occupied cells nearest each predicted position, softened by one
+prediction and, as a half-plane through the nearest point of the nearest occupied cell, against
+the static map at each predicted position (flat along a wall), softened by one
 slack per step so the QP is always feasible. Speed and acceleration limits are linear: a box
 plus a tangent cut of the limit circle along the warm start's direction.
 
@@ -34,7 +35,7 @@ class MpcConfig:
     horizon: int = 25
     step: float = 0.1
     obstacles: int = 5  # nearest tracks constrained
-    static_per_step: int = 2  # nearest occupied cells constrained at each step
+    static_per_step: int = 1  # half-planes of the nearest occupied cells at each step
     static_range: float = 10.0  # cells further than this from the vehicle are ignored (m)
     position_weight: float = 1.0
     velocity_weight: float = 0.1
@@ -63,7 +64,7 @@ class _Layout:
 
     @property
     def n_params(self) -> int:
-        return 8 + 5 * self.n_obs + 3 * self.n_static * self.n + 4 * self.n
+        return 8 + 5 * self.n_obs + 4 * self.n_static * self.n + 4 * self.n
 
 
 @functools.lru_cache(maxsize=8)
@@ -79,8 +80,8 @@ def _build(
     off = 8
     obs = ca.reshape(p[off : off + 5 * lay.n_obs], 5, lay.n_obs)
     off += 5 * lay.n_obs
-    cells = ca.reshape(p[off : off + 3 * lay.n_static * n], 3, lay.n_static * n)
-    off += 3 * lay.n_static * n
+    planes = ca.reshape(p[off : off + 4 * lay.n_static * n], 4, lay.n_static * n)
+    off += 4 * lay.n_static * n
     vdir = ca.reshape(p[off : off + 2 * n], 2, n)
     adir = ca.reshape(p[off + 2 * n : off + 4 * n], 2, n)
     u = ca.reshape(z[: 2 * n], 2, n)
@@ -106,8 +107,8 @@ def _build(
             centre = obs[0:2, i] + t * obs[2:4, i]
             rows.append(ca.sqrt(ca.sumsqr(pos - centre) + 1e-6) - obs[4, i] + slack[k])
         for j in range(lay.n_static):
-            c = cells[:, k * lay.n_static + j]
-            rows.append(ca.sqrt(ca.sumsqr(pos - c[0:2]) + 1e-6) - c[2] + slack[k])
+            c = planes[:, k * lay.n_static + j]  # point, unit normal pointing to free space
+            rows.append(ca.dot(c[2:4], pos - c[0:2]) + slack[k])
     g = ca.vertcat(*rows)
     hess, grad = ca.hessian(cost, z)
     f = ca.Function("mpc_linearise", [z, p], [grad, g, ca.jacobian(g, z)])
@@ -138,20 +139,36 @@ def _rollout(x0: np.ndarray, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.n
     return pos, vel
 
 
-def _static_discs(
+def _static_planes(
     grid: OccupancyGrid, guess: np.ndarray, origin: np.ndarray, count: int, reach: float
 ) -> np.ndarray:
-    """(N, count, 2) nearest occupied cell centres to each guessed position (far if none)."""
+    """(N, count, 4): nearest points of the nearest occupied cell boxes and their normals.
+
+    The normal points from the box toward the guessed position, so a wall made of many
+    cells is one flat constraint rather than a chain of discs with valleys between them.
+    Steps with no occupied cell in reach get a plane far behind the vehicle.
+    """
+    res = grid.resolution
+    out = np.zeros((len(guess), count, 4))
+    out[:, :, 0:2] = origin - _FAR
+    out[:, :, 2:4] = np.sqrt(0.5)
     cells = grid.occupied_centres()
     if len(cells):
         cells = cells[np.linalg.norm(cells - origin, axis=1) <= reach]
-    out = np.full((len(guess), count, 2), _FAR)
     if not len(cells):
         return out
-    d = np.linalg.norm(guess[:, None, :] - cells[None, :, :], axis=2)
+    lo, hi = cells - 0.5 * res, cells + 0.5 * res
+    nearest = np.clip(guess[:, None, :], lo[None], hi[None])  # (N, M, 2)
+    offset = guess[:, None, :] - nearest
+    dist = np.linalg.norm(offset, axis=2)
     m = min(count, len(cells))
-    nearest = np.argsort(d, axis=1, kind="stable")[:, :m]
-    out[:, :m] = cells[nearest]
+    pick = np.argsort(dist, axis=1, kind="stable")[:, :m]
+    rows = np.arange(len(guess))[:, None]
+    q, d = nearest[rows, pick], offset[rows, pick]
+    inside = np.linalg.norm(d, axis=2, keepdims=True) < 1e-6
+    d = np.where(inside, guess[:, None, :] - cells[pick], d)  # inside a box: from its centre
+    out[:, :m, 0:2] = q
+    out[:, :m, 2:4] = _unit(d, np.array([1.0, 0.0]))
     return out
 
 
@@ -204,9 +221,10 @@ class Mpc(Planner):
             obs[:m, 0:2] = now + cfg.pass_bias * np.column_stack((away[:, 1], -away[:, 0]))
             obs[:m, 2:4] = tracks.velocities
             obs[:m, 4] = tracks.radii + lim.radius + lim.margin
-        cells = _static_discs(req.grid, pos[1:], req.position, lay.n_static, cfg.static_range)
-        cell_r = req.grid.resolution * np.sqrt(0.5) + lim.radius + lim.margin
-        static = np.concatenate((cells, np.full((*cells.shape[:2], 1), cell_r)), axis=2)
+        static = _static_planes(req.grid, pos[1:], req.position, lay.n_static, cfg.static_range)
+        # Shift each plane out by the vehicle radius and margin: n . (p - q) >= 0 then keeps
+        # the disc clear of the cell.
+        static[..., 0:2] += (lim.radius + lim.margin) * static[..., 2:4]
         return np.r_[
             x0,
             ref,

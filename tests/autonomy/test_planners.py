@@ -1,0 +1,117 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from autonomy_harness import fly, tracks_at
+
+from autonomy.mapping.grid import OCCUPIED, OccupancyGrid
+from autonomy.planners.base import PlannerLimits, PlanRequest, available, make_planner
+from autonomy.planners.global_primitives import min_time_heuristic
+from autonomy.planners.min_jerk import evaluate, quintic_coefficients
+from bridge.errors import SwerveError
+
+PLANNERS = ["global_primitives", "local_primitives", "mpc"]
+LIMITS = PlannerLimits(v_max=4.0, a_max=4.0, radius=1.0)
+
+
+def test_registry_knows_the_three_planners_and_rejects_others():
+    assert available() == PLANNERS
+    with pytest.raises(SwerveError, match="unknown planner 'rrt'"):
+        make_planner("rrt", LIMITS)
+
+
+def test_quintic_meets_both_boundary_states():
+    p0, v0, a0 = np.array([[1.0, 2.0]]), np.array([[0.5, -1.0]]), np.array([[0.2, 0.0]])
+    pf, vf, af = np.array([[4.0, 3.0]]), np.array([[2.0, 0.0]]), np.zeros((1, 2))
+    c = quintic_coefficients(p0, v0, a0, pf, vf, af, np.array([1.7]))
+    p, v, a = evaluate(c, np.array([[0.0, 1.7]]))
+    assert np.allclose(p[0], [p0[0], pf[0]])
+    assert np.allclose(v[0], [v0[0], vf[0]])
+    assert np.allclose(a[0], [a0[0], af[0]])
+
+
+def test_min_time_heuristic_grows_with_distance_and_opposing_velocity():
+    dp = np.array([[10.0, 0.0], [20.0, 0.0], [10.0, 0.0]])
+    v = np.array([[0.0, 0.0], [0.0, 0.0], [-3.0, 0.0]])
+    h = min_time_heuristic(dp, v, rho=10.0)
+    assert h[1] > h[0] and h[2] > h[0]
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_head_on_obstacle_is_avoided(name):
+    # An obstacle flies straight down the vehicle's line toward it; the goal is behind it.
+    obstacles = ([[30.0, 10.0]], [[-2.0, 0.0]], [1.0])
+    flight = fly(make_planner(name, LIMITS), (8.0, 10.0), (42.0, 10.0), obstacles, steps=250)
+    assert flight.reached
+    assert flight.min_gap > 0.0
+    assert np.abs(flight.path[:, 1] - 10.0).max() > 1.5  # it went round, not through
+    assert flight.speeds.max() <= LIMITS.v_max * 1.1
+
+
+@pytest.mark.parametrize("name", ["global_primitives", "local_primitives"])
+def test_a_wall_forces_a_detour(name):
+    grid = OccupancyGrid()
+    grid.values[20:22, 0:18] = OCCUPIED  # a wall across the direct line, open for y > 18
+    flight = fly(make_planner(name, LIMITS), (10.0, 10.0), (40.0, 10.0), grid=grid, steps=400)
+    assert flight.reached
+    assert not grid.disc_hits_static(flight.path, LIMITS.radius).any()
+    assert flight.path[:, 1].max() > 18.0
+
+
+def test_mpc_steps_round_a_block_across_its_line():
+    # MPC is local: a block it can slide off (not one dead ahead and symmetric) is its case.
+    grid = OccupancyGrid()
+    grid.values[20:22, 10:16] = OCCUPIED
+    flight = fly(make_planner("mpc", LIMITS), (10.0, 10.0), (40.0, 10.0), grid=grid, steps=300)
+    assert flight.reached
+    assert not grid.disc_hits_static(flight.path, LIMITS.radius).any()
+    assert flight.path[:, 1].min() < 9.0
+
+
+def _boxed_in(t: float):
+    """Six obstacles converging on (25, 25) from all round at 4 m/s, 1 s away."""
+    angles = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    ring = np.column_stack((np.cos(angles), np.sin(angles)))
+    return tracks_at(t, 25.0 + 6.0 * ring, -4.0 * ring, np.full(6, 1.0))
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_an_unavoidable_crossing_is_reported(name):
+    planner = make_planner(name, LIMITS)
+    request = PlanRequest(
+        0.0,
+        np.array([45.0, 25.0]),
+        np.array([25.0, 25.0]),
+        np.zeros(2),
+        np.zeros(2),
+        OccupancyGrid(),
+        _boxed_in(0.0),
+    )
+    result = planner.plan(request)
+    assert result.status == "no_plan"
+    traj = result.trajectory
+    assert np.linalg.norm(traj.velocities, axis=1).max() <= LIMITS.v_max * 1.1
+    # Ten failed replans in a row at rest make a deadlock.
+    for _ in range(LIMITS.deadlock_replans - 1):
+        result = planner.plan(request)
+    assert result.deadlock and result.failures == LIMITS.deadlock_replans
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_trajectories_stay_within_the_limits(name):
+    planner = make_planner(name, PlannerLimits(v_max=2.0, a_max=3.0))
+    flight = fly(planner, (5.0, 5.0), (30.0, 20.0), steps=30)
+    assert flight.speeds.max() <= 2.0 * 1.05
+    result = planner.plan(
+        PlanRequest(
+            3.0,
+            np.array([30.0, 20.0]),
+            flight.path[-1],
+            np.zeros(2),
+            np.zeros(2),
+            OccupancyGrid(),
+            tracks_at(3.0, [], [], []),
+        )
+    )
+    acc = np.linalg.norm(result.trajectory.accelerations, axis=1)
+    assert acc.max() <= 3.0 * 1.3
