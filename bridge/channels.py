@@ -76,20 +76,53 @@ def mavlink_channel(dialect: str = "common") -> ChannelSpec:
     )
 
 
+def _object(**fields: object) -> dict[str, object]:
+    """A JSON Schema object whose fields are given as a type name or a nested schema."""
+    properties = {k: v if isinstance(v, dict) else {"type": v} for k, v in fields.items()}
+    return {"type": "object", "properties": properties}
+
+
+_XY = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
 SCENARIO_SCHEMA = {
     "title": "swerve.Scenario",
     "description": "The scenario as run (scenario YAML keys of DESIGN.md)",
-    "type": "object",
-    "properties": {
-        "name": {"type": "string"},
-        "seed": {"type": "integer"},
-        "map": {"type": "object"},
-        "obstacles": {"type": "object"},
-        "vehicle": {"type": "object"},
-        "sensor": {"type": "object"},
-        "autonomy": {"type": "object"},
-        "run": {"type": "object"},
-    },
+    **_object(
+        name="string",
+        seed="integer",
+        map=_object(
+            size=_XY,
+            resolution="number",
+            walls="boolean",
+            static={"type": "array", "items": _object(min=_XY, max=_XY)},
+        ),
+        obstacles=_object(
+            motion="string",
+            items={
+                "type": "array",
+                "items": _object(position=_XY, velocity=_XY, radius="number"),
+            },
+            random=_object(
+                count="integer",
+                radius="number",
+                radius_jitter="number",
+                speed="number",
+                heading="string",
+                clearance="number",
+            ),
+        ),
+        vehicle=_object(
+            start=_XY,
+            goal=_XY,
+            radius="number",
+            max_speed="number",
+            max_accel="number",
+            max_yaw_rate="number",
+            altitude="number",
+        ),
+        sensor=_object(fov_deg="number", range="number", rays="integer", noise="number"),
+        autonomy=_object(planner="string", gaze="string"),
+        run=_object(timeout="number", goal_tolerance="number", dt="number", on_collision="string"),
+    ),
     "required": ["map", "vehicle"],
 }
 

@@ -49,12 +49,40 @@ def vec_in(values: Sequence[float | None], n: int, name: str) -> tuple[float, ..
 
 
 def number_array_schema(description: str = "", items: int | None = None) -> dict[str, Any]:
-    schema: dict[str, Any] = {"type": "array", "items": {"type": ["number", "null"]}}
+    """An array of numbers. Items may be null (NaN) on the wire, but the schema keeps one
+    plain type per field: Foxglove's JSON Schema reader accepts no type lists."""
+    schema: dict[str, Any] = {"type": "array", "items": {"type": "number"}}
     if items is not None:
         schema["minItems"] = schema["maxItems"] = items
     if description:
         schema["description"] = description
     return schema
+
+
+def rows_schema(description: str, **fields: str) -> dict[str, Any]:
+    """An array of flat objects (one per obstacle, sample, ...): Foxglove reads arrays of
+    objects, not arrays of arrays, and can then plot e.g. `obstacles[0].x`."""
+    return {
+        "type": "array",
+        "description": description,
+        "items": {
+            "type": "object",
+            "properties": {name: {"type": kind} for name, kind in fields.items()},
+            "required": list(fields),
+        },
+    }
+
+
+def rows(columns: dict[str, np.ndarray]) -> list[dict[str, Any]]:
+    """Column arrays -> a list of row objects for JSON."""
+    names = list(columns)
+    lists = [columns[name].tolist() for name in names]
+    return [dict(zip(names, values, strict=True)) for values in zip(*lists, strict=True)]
+
+
+def columns(items: Sequence[dict[str, Any]], *names: str) -> list[list[Any]]:
+    """A list of row objects from JSON -> one list per requested column."""
+    return [[item[name] for item in items] for name in names]
 
 
 class JsonMessage:

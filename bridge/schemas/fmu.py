@@ -262,8 +262,8 @@ class TrajectorySetpoint(JsonMessage):
             "velocity": number_array_schema("NED, m/s", 3),
             "acceleration": number_array_schema("NED, m/s^2", 3),
             "jerk": number_array_schema("NED, m/s^3", 3),
-            "yaw": {"type": ["number", "null"], "description": "rad"},
-            "yawspeed": {"type": ["number", "null"], "description": "rad/s"},
+            "yaw": {"type": "number", "description": "rad (null: not controlled)"},
+            "yawspeed": {"type": "number", "description": "rad/s (null: not controlled)"},
         },
         "required": ["timestamp"],
     }
@@ -335,7 +335,7 @@ class VehicleCommand(JsonMessage):
         "properties": {
             "timestamp": _timestamp_schema(),
             "command": {"type": "integer", "description": "MAV_CMD id"},
-            **{f"param{i}": {"type": ["number", "null"]} for i in range(1, 8)},
+            **{f"param{i}": {"type": "number", "description": "null: unused"} for i in range(1, 8)},
             "target_system": {"type": "integer"},
             "target_component": {"type": "integer"},
             "source_system": {"type": "integer"},

@@ -12,7 +12,15 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-from bridge.schemas.codec import JsonMessage, SchemaDecodeError, frozen_array, number_array_schema
+from bridge.schemas.codec import (
+    JsonMessage,
+    SchemaDecodeError,
+    columns,
+    frozen_array,
+    number_array_schema,
+    rows,
+    rows_schema,
+)
 
 PlanStatus = Literal["ok", "no_solution", "braking", "deadlock", "goal_reached", "hold"]
 PLAN_STATUSES: tuple[str, ...] = (
@@ -51,21 +59,27 @@ class TrackedObstacles:
     def empty(cls) -> TrackedObstacles:
         return cls(ids=[], positions=[], velocities=[], radii=[])
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "ids": self.ids.tolist(),
-            "positions": self.positions.tolist(),
-            "velocities": self.velocities.tolist(),
-            "radii": self.radii.tolist(),
-        }
+    def to_dict(self) -> list[dict[str, Any]]:
+        p, v = self.positions, self.velocities
+        return rows(
+            {
+                "id": self.ids,
+                "x": p[:, 0],
+                "y": p[:, 1],
+                "vx": v[:, 0],
+                "vy": v[:, 1],
+                "radius": self.radii,
+            }
+        )
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> TrackedObstacles:
+    def from_dict(cls, data: list[dict[str, Any]]) -> TrackedObstacles:
+        ids, x, y, vx, vy, r = columns(data, "id", "x", "y", "vx", "vy", "radius")
         return cls(
-            ids=data.get("ids", []),
-            positions=data.get("positions", []),
-            velocities=data.get("velocities", []),
-            radii=data.get("radii", []),
+            ids=ids,
+            positions=np.column_stack((x, y)) if ids else [],
+            velocities=np.column_stack((vx, vy)) if ids else [],
+            radii=r,
         )
 
 
@@ -116,28 +130,32 @@ class Plan(JsonMessage):
             "cycle_time": self.cycle_time,
             "goal": list(self.goal),
             "yaw": self.yaw,
-            "trajectory": {
-                "times": self.times.tolist(),
-                "positions": self.positions.tolist(),
-                "velocities": self.velocities.tolist(),
-                "yaws": self.yaws.tolist(),
-            },
+            "trajectory": rows(
+                {
+                    "t": self.times,
+                    "x": self.positions[:, 0],
+                    "y": self.positions[:, 1],
+                    "vx": self.velocities[:, 0],
+                    "vy": self.velocities[:, 1],
+                    "yaw": self.yaws,
+                }
+            ),
             "tracks": self.tracks.to_dict(),
         }
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Plan:
-        traj = data.get("trajectory", {})
+        t, x, y, vx, vy, yaw = columns(data.get("trajectory", ()), "t", "x", "y", "vx", "vy", "yaw")
         return cls(
             stamp=float(data["stamp"]),
             status=data["status"],
-            times=traj.get("times", []),
-            positions=traj.get("positions", []),
-            velocities=traj.get("velocities", []),
-            yaws=traj.get("yaws", []),
+            times=t,
+            positions=np.column_stack((x, y)) if t else [],
+            velocities=np.column_stack((vx, vy)) if t else [],
+            yaws=yaw,
             yaw=float(data["yaw"]),
             goal=tuple(data["goal"]),  # type: ignore[arg-type]
-            tracks=TrackedObstacles.from_dict(data.get("tracks", {})),
+            tracks=TrackedObstacles.from_dict(data.get("tracks", [])),
             cycle_time=float(data["cycle_time"]),
             planner=str(data.get("planner", "")),
             gaze=str(data.get("gaze", "")),
@@ -155,25 +173,24 @@ class Plan(JsonMessage):
             "cycle_time": {"type": "number", "description": "planner wall time, s"},
             "goal": number_array_schema("map x, y (m)", 2),
             "yaw": {"type": "number", "description": "commanded heading, rad"},
-            "trajectory": {
-                "type": "object",
-                "properties": {
-                    "times": number_array_schema("simulation time, s"),
-                    "positions": {"type": "array", "items": number_array_schema(items=2)},
-                    "velocities": {"type": "array", "items": number_array_schema(items=2)},
-                    "yaws": number_array_schema("rad"),
-                },
-                "required": ["times", "positions", "velocities", "yaws"],
-            },
-            "tracks": {
-                "type": "object",
-                "properties": {
-                    "ids": {"type": "array", "items": {"type": "integer"}},
-                    "positions": {"type": "array", "items": number_array_schema(items=2)},
-                    "velocities": {"type": "array", "items": number_array_schema(items=2)},
-                    "radii": number_array_schema(),
-                },
-            },
+            "trajectory": rows_schema(
+                "planned samples: simulation time (s), map position (m), velocity (m/s), yaw",
+                t="number",
+                x="number",
+                y="number",
+                vx="number",
+                vy="number",
+                yaw="number",
+            ),
+            "tracks": rows_schema(
+                "tracked obstacles, with the tracker's ids",
+                id="integer",
+                x="number",
+                y="number",
+                vx="number",
+                vy="number",
+                radius="number",
+            ),
         },
         "required": ["stamp", "status", "yaw", "goal", "trajectory", "cycle_time"],
     }

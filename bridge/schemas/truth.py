@@ -12,7 +12,15 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-from bridge.schemas.codec import JsonMessage, SchemaDecodeError, frozen_array, number_array_schema
+from bridge.schemas.codec import (
+    JsonMessage,
+    SchemaDecodeError,
+    columns,
+    frozen_array,
+    number_array_schema,
+    rows,
+    rows_schema,
+)
 
 CollisionKind = Literal["static", "dynamic"]
 COLLISION_KINDS: tuple[str, ...] = ("static", "dynamic")
@@ -118,27 +126,25 @@ class SimTruth(JsonMessage):
         object.__setattr__(self, "collisions", tuple(self.collisions))
 
     def to_dict(self) -> dict[str, Any]:
+        p, v = self.obstacle_positions, self.obstacle_velocities
+        obstacles = {"x": p[:, 0], "y": p[:, 1], "vx": v[:, 0], "vy": v[:, 1]}
         return {
             "stamp": self.stamp,
             "vehicle": self.vehicle.to_dict(),
-            "obstacles": {
-                "positions": self.obstacle_positions.tolist(),
-                "velocities": self.obstacle_velocities.tolist(),
-                "radii": self.obstacle_radii.tolist(),
-            },
+            "obstacles": rows({**obstacles, "radius": self.obstacle_radii}),
             "collisions": [c.to_dict() for c in self.collisions],
             "collision_count": self.collision_count,
         }
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SimTruth:
-        obstacles = data.get("obstacles", {})
+        x, y, vx, vy, r = columns(data.get("obstacles", ()), "x", "y", "vx", "vy", "radius")
         return cls(
             stamp=float(data["stamp"]),
             vehicle=VehicleTruth.from_dict(data["vehicle"]),
-            obstacle_positions=obstacles.get("positions", []),
-            obstacle_velocities=obstacles.get("velocities", []),
-            obstacle_radii=obstacles.get("radii", []),
+            obstacle_positions=np.column_stack((x, y)) if x else [],
+            obstacle_velocities=np.column_stack((vx, vy)) if x else [],
+            obstacle_radii=r,
             collisions=tuple(CollisionEvent.from_dict(c) for c in data.get("collisions", ())),
             collision_count=int(data.get("collision_count", 0)),
         )
@@ -161,15 +167,14 @@ class SimTruth(JsonMessage):
                 },
                 "required": ["position", "velocity", "yaw"],
             },
-            "obstacles": {
-                "type": "object",
-                "properties": {
-                    "positions": {"type": "array", "items": number_array_schema(items=2)},
-                    "velocities": {"type": "array", "items": number_array_schema(items=2)},
-                    "radii": number_array_schema(),
-                },
-                "required": ["positions", "velocities", "radii"],
-            },
+            "obstacles": rows_schema(
+                "every obstacle: map position (m), velocity (m/s), radius (m)",
+                x="number",
+                y="number",
+                vx="number",
+                vy="number",
+                radius="number",
+            ),
             "collisions": {
                 "type": "array",
                 "items": {
@@ -177,7 +182,7 @@ class SimTruth(JsonMessage):
                     "properties": {
                         "time": {"type": "number"},
                         "kind": {"type": "string", "enum": list(COLLISION_KINDS)},
-                        "obstacle": {"type": ["integer", "null"]},
+                        "obstacle": {"type": "integer", "description": "null for static"},
                         "position": number_array_schema(items=2),
                     },
                     "required": ["time", "kind", "position"],

@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from bridge.channels import SCENARIO_SCHEMA
 from bridge.errors import SwerveError
 from bridge.schemas import (
     TOPICS,
@@ -46,10 +47,13 @@ _JSON_TYPES = {
 
 
 def check_schema(value: Any, schema: dict[str, Any], path: str = "$") -> None:
-    """A small JSON Schema checker (type, required, properties, items, enum, item counts)."""
+    """A small JSON Schema checker (type, required, properties, items, enum, item counts);
+    numbers may be null, as swerve sends NaN."""
     types = schema.get("type")
     if types is not None:
         names = [types] if isinstance(types, str) else types
+        if value is None and {"number", "integer"} & set(names):
+            return  # NaN / unset travels as null; the schema keeps the plain type
         ok = any(
             isinstance(value, _JSON_TYPES[n]) and not (n != "boolean" and isinstance(value, bool))
             for n in names
@@ -68,6 +72,28 @@ def check_schema(value: Any, schema: dict[str, Any], path: str = "$") -> None:
         assert len(value) <= schema.get("maxItems", len(value)), path
         for i, item in enumerate(value):
             check_schema(item, schema.get("items", {}), f"{path}[{i}]")
+
+
+_FOXGLOVE_FIELD_TYPES = {"boolean", "string", "number", "integer", "object", "array"}
+
+
+def check_foxglove_readable(schema: dict[str, Any], path: str = "$") -> None:
+    """The rules of Foxglove's JSON Schema reader (`parseJsonSchema` in its MCAP support):
+    objects list their properties, each with one plain type name; arrays hold scalars or
+    objects, never arrays. A schema breaking them makes Foxglove refuse the channel."""
+    assert schema.get("type") == "object", f"{path}: expected an object"
+    assert isinstance(schema.get("properties"), dict), f"{path}: object without properties"
+    for name, field in schema["properties"].items():
+        where = f"{path}.{name}"
+        kind = field.get("type")
+        assert kind in _FOXGLOVE_FIELD_TYPES, f"{where}: type {kind!r}"
+        if kind == "object":
+            check_foxglove_readable(field, where)
+        if kind == "array":
+            item = field["items"]
+            assert item.get("type") in _FOXGLOVE_FIELD_TYPES - {"array"}, f"{where}[]"
+            if item["type"] == "object":
+                check_foxglove_readable(item, f"{where}[]")
 
 
 def _truth() -> SimTruth:
@@ -138,6 +164,18 @@ def test_round_trip_and_schema(suffix: str) -> None:
     parsed_schema = json.loads(schema.data)
     assert parsed_schema["type"] == "object"
     check_schema(json.loads(payload), parsed_schema)
+
+
+@pytest.mark.parametrize("suffix", sorted(SAMPLES))
+def test_schemas_are_readable_by_foxglove(suffix: str) -> None:
+    check_foxglove_readable(json.loads(topic_schema(suffix).data))
+
+
+def test_scenario_schema_is_readable_by_foxglove_and_matches() -> None:
+    from sitl.scenario import default_scenario, scenario_to_dict
+
+    check_foxglove_readable(SCENARIO_SCHEMA)
+    check_schema(json.loads(json.dumps(scenario_to_dict(default_scenario()))), SCENARIO_SCHEMA)
 
 
 def test_nan_travels_as_null_and_comes_back() -> None:
