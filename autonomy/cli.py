@@ -48,6 +48,11 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     )
     end.add_argument("--hover", dest="land", action="store_false", help="hover in Hold at the end")
     p.add_argument("--timeout", type=float, default=10.0, help="connect/health timeout, s")
+    p.add_argument(
+        "--serve",
+        action="store_true",
+        help="stay up and fly missions sent to swerve/<v>/autonomy/mission (batch runner)",
+    )
     p.set_defaults(func=run_fly)
 
 
@@ -61,103 +66,49 @@ def parse_goal(text: str) -> tuple[float, float]:
 
 def run_fly(args: argparse.Namespace) -> int:
     import contextlib
+    import signal
+    import threading
 
-    from autonomy.link.base import Limits
-    from autonomy.link.guard import Fence
-    from autonomy.link.perception import PerceptionFeed
-    from autonomy.node import FlightNode, NodeConfig, StackBrain
+    from autonomy.mission import FlyOptions, Mission, fly_once, serve, summary
     from bridge.zenoh import SessionConfig, open_session, vehicle_name
     from sitl.scenario import default_scenario, load_scenario
 
     scenario = load_scenario(args.scenario) if args.scenario else default_scenario()
-    v = scenario.vehicle
-    start = v.start
-    goal = parse_goal(args.goal) if args.goal else (v.goal[0] - start[0], v.goal[1] - start[1])
-    vehicle = vehicle_name(args.instance)
-    fence = (
-        Fence.parse(args.fence)
-        if args.fence
-        else Fence.from_map(scenario.map.size, start, v.radius)
-    )
     args.connect = args.connect or f"udpin://0.0.0.0:{14540 + args.instance}"
-    config = NodeConfig(
-        goal=goal,
-        altitude=args.altitude or v.altitude,
-        start=start,
-        goal_tolerance=scenario.run.goal_tolerance,
-        flight_timeout=scenario.run.timeout,
-        period=scenario.run.dt,
+    options = FlyOptions(
+        connect=args.connect,
+        vehicle=vehicle_name(args.instance),
         land=args.land,
-        fence=fence,
-        requested=Limits(
-            max_speed=args.max_speed or v.max_speed,
-            max_accel=v.max_accel,
-            max_yaw_rate=v.max_yaw_rate,
-        ),
         connect_timeout=args.timeout,
-        health_timeout=args.timeout,
+        fence=args.fence,
+        altitude=args.altitude,
+        max_speed=args.max_speed,
+        log=lambda m: print(m, flush=True),
     )
     hub = SessionConfig.spoke(args.instance, router=args.router, connect=args.zenoh)
     with contextlib.ExitStack() as stack:
         session = open_session(hub)
         stack.callback(session.close)
-        link = _make_link(args.connect, session, vehicle)
-        stack.callback(link.close)
+        if args.serve:
+            stop = threading.Event()
+            signal.signal(signal.SIGTERM, lambda *_: stop.set())
+            with contextlib.suppress(KeyboardInterrupt):
+                serve(options, session, stop)
+            return 0
         print(f"fly: listening on {args.connect}, waiting for the autopilot", flush=True)
-        feed = PerceptionFeed()
-        handles = feed.subscribe(session, vehicle)
-        stack.callback(lambda: [h.close() for h in handles])
-        planner = args.planner or scenario.autonomy.planner
-        gaze = args.gaze or scenario.autonomy.gaze
-        brain = StackBrain(scenario, planner, gaze, goal, session=session, vehicle=vehicle)
-        recorder = None
-        if args.record:
-            recorder = _start_recorder(args.record, scenario, session, vehicle, planner, gaze, link)
-            stack.callback(recorder.close)
-        node = FlightNode(link, brain, config, feed=feed, log=lambda m: print(m, flush=True))
-        result = node.run()
-        summary = {
-            "outcome": result.outcome,
-            "time_s": round(result.flight_time, 3),
-            "path_m": round(result.path_length, 3),
-            "ticks": result.ticks,
-            "setpoints": result.setpoints,
-        }
-        if recorder is not None:
-            recorder.record_result(summary | {"reason": result.reason})
-        reason = f" ({result.reason})" if result.reason else ""
-        print(
-            "fly: " + " ".join(f"{k}={val}" for k, val in summary.items()) + reason,
-            flush=True,
+        mission = Mission(
+            scenario=scenario,
+            planner=args.planner or scenario.autonomy.planner,
+            gaze=args.gaze or scenario.autonomy.gaze,
+            goal=parse_goal(args.goal) if args.goal else None,
+            record=args.record,
         )
+        result = fly_once(mission, options, session)
+    reason = f" ({result.reason})" if result.reason else ""
+    print(
+        "fly: " + " ".join(f"{k}={val}" for k, val in summary(result).items()) + reason,
+        flush=True,
+    )
     if result.outcome == "interrupted":
         return 130
     return 0 if result.outcome == "success" else 3
-
-
-def _make_link(url: str, session, vehicle: str):
-    if url == "zenoh":
-        from autonomy.link.zenoh import ZenohLink
-
-        return ZenohLink(session, vehicle)
-    from autonomy.link.mavlink import MavlinkLink
-
-    return MavlinkLink(url, on_status_text=lambda text: print(f"fly: autopilot: {text}"))
-
-
-def _start_recorder(path, scenario, session, vehicle, planner, gaze, link):
-    from bridge.recorder import Recorder, RecordingInfo
-    from sitl.scenario import scenario_to_dict
-
-    recorder = Recorder.to_file(
-        path, RecordingInfo(vehicle=vehicle, seed=scenario.seed, planner=planner, gaze=gaze)
-    )
-    recorder.record_scenario(scenario_to_dict(scenario))
-    recorder.attach_zenoh(session, vehicle)
-
-    def on_mavlink(raw: bytes, _outgoing: bool) -> None:
-        state = link.state()
-        recorder.record_mavlink(raw, round(state.time * 1e9) if state else 0)
-
-    link.set_message_hook(on_mavlink)
-    return recorder

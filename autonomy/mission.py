@@ -1,0 +1,214 @@
+"""One flight of the autonomy process, and a mission server that flies many in one process.
+
+`fly_once` wires the vehicle link, the perception feed, the avoidance stack and the optional
+MCAP recorder around one `FlightNode` run. `swerve fly` calls it once; `swerve fly --serve`
+answers missions on the Zenoh queryable `swerve/<v>/autonomy/mission` (a scenario plus the
+planner, gaze and log path), so a batch runner resets the simulator and flies trial after
+trial without starting a process per flight.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import queue
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import yaml
+
+from autonomy.node import FlightResult
+from bridge.errors import SwerveError
+from bridge.zenoh import vehicle_key
+from sitl.scenario import Scenario, parse_scenario, scenario_to_dict
+
+MISSION_KEY = "autonomy/mission"
+
+
+@dataclass(frozen=True)
+class FlyOptions:
+    """How to reach the vehicle and what to do around the flight (same for every mission)."""
+
+    connect: str
+    vehicle: str = "v0"
+    land: bool = True
+    connect_timeout: float = 10.0
+    fence: str | None = None  # "N0,E0,N1,E1" in local NED; default: the map
+    altitude: float | None = None
+    max_speed: float | None = None
+    log: Callable[[str], None] = print
+
+
+@dataclass(frozen=True)
+class Mission:
+    scenario: Scenario
+    planner: str
+    gaze: str
+    goal: tuple[float, float] | None = None  # local NED; default: the scenario's goal
+    record: str | None = None
+
+    def to_json(self) -> bytes:
+        return json.dumps(
+            {
+                "scenario": scenario_to_dict(self.scenario),
+                "planner": self.planner,
+                "gaze": self.gaze,
+                "goal": list(self.goal) if self.goal else None,
+                "record": self.record,
+            }
+        ).encode()
+
+    @classmethod
+    def from_json(cls, payload: bytes) -> Mission:
+        try:
+            data = yaml.safe_load(payload.decode()) if payload else None
+        except (yaml.YAMLError, UnicodeDecodeError):
+            raise SwerveError("autonomy/mission: payload is not JSON") from None
+        if not isinstance(data, dict) or "scenario" not in data:
+            raise SwerveError("autonomy/mission: expected {scenario, planner, gaze, record}")
+        scenario = parse_scenario(data["scenario"], "autonomy/mission: scenario")
+        goal = data.get("goal")
+        return cls(
+            scenario=scenario,
+            planner=str(data.get("planner") or scenario.autonomy.planner),
+            gaze=str(data.get("gaze") or scenario.autonomy.gaze),
+            goal=(float(goal[0]), float(goal[1])) if goal else None,
+            record=data.get("record"),
+        )
+
+
+def fly_once(mission: Mission, options: FlyOptions, session: Any) -> FlightResult:
+    """Connect, fly one mission to its end, record it if asked; user errors raise."""
+    from autonomy.link.base import Limits
+    from autonomy.link.guard import Fence
+    from autonomy.link.perception import PerceptionFeed
+    from autonomy.node import FlightNode, NodeConfig, StackBrain
+
+    scenario = mission.scenario
+    v = scenario.vehicle
+    start = v.start
+    goal = mission.goal or (v.goal[0] - start[0], v.goal[1] - start[1])
+    fence = (
+        Fence.parse(options.fence)
+        if options.fence
+        else Fence.from_map(scenario.map.size, start, v.radius)
+    )
+    config = NodeConfig(
+        goal=goal,
+        altitude=options.altitude or v.altitude,
+        start=start,
+        goal_tolerance=scenario.run.goal_tolerance,
+        flight_timeout=scenario.run.timeout,
+        period=scenario.run.dt,
+        land=options.land,
+        fence=fence,
+        requested=Limits(
+            max_speed=options.max_speed or v.max_speed,
+            max_accel=v.max_accel,
+            max_yaw_rate=v.max_yaw_rate,
+        ),
+        connect_timeout=options.connect_timeout,
+        health_timeout=options.connect_timeout,
+    )
+    with contextlib.ExitStack() as stack:
+        link = make_link(options.connect, session, options.vehicle, options.log)
+        stack.callback(link.close)
+        feed = PerceptionFeed()
+        handles = feed.subscribe(session, options.vehicle)
+        stack.callback(lambda: [h.close() for h in handles])
+        brain = StackBrain(
+            scenario, mission.planner, mission.gaze, goal, session=session, vehicle=options.vehicle
+        )
+        recorder = None
+        if mission.record:
+            recorder = start_recorder(mission, session, options.vehicle, link)
+            stack.callback(recorder.close)
+        node = FlightNode(link, brain, config, feed=feed, log=options.log)
+        result = node.run()
+        if recorder is not None:
+            recorder.record_result(summary(result) | {"reason": result.reason})
+    return result
+
+
+def summary(result: FlightResult) -> dict:
+    return {
+        "outcome": result.outcome,
+        "time_s": round(result.flight_time, 3),
+        "path_m": round(result.path_length, 3),
+        "ticks": result.ticks,
+        "setpoints": result.setpoints,
+    }
+
+
+def make_link(url: str, session: Any, vehicle: str, log: Callable[[str], None]):
+    if url == "zenoh":
+        from autonomy.link.zenoh import ZenohLink
+
+        return ZenohLink(session, vehicle)
+    from autonomy.link.mavlink import MavlinkLink
+
+    return MavlinkLink(url, on_status_text=lambda text: log(f"fly: autopilot: {text}"))
+
+
+def start_recorder(mission: Mission, session: Any, vehicle: str, link: Any):
+    from bridge.recorder import Recorder, RecordingInfo
+
+    scenario = mission.scenario
+    recorder = Recorder.to_file(
+        mission.record,
+        RecordingInfo(
+            vehicle=vehicle, seed=scenario.seed, planner=mission.planner, gaze=mission.gaze
+        ),
+    )
+    recorder.record_scenario(scenario_to_dict(scenario))
+    recorder.attach_zenoh(session, vehicle)
+
+    def on_mavlink(raw: bytes, _outgoing: bool) -> None:
+        state = link.state()
+        recorder.record_mavlink(raw, round(state.time * 1e9) if state else 0)
+
+    link.set_message_hook(on_mavlink)
+    return recorder
+
+
+def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
+    """Fly missions from `swerve/<v>/autonomy/mission` one at a time until `stop` is set.
+
+    Each query is answered after its flight with the JSON summary, or an error reply that
+    says why the mission could not be flown.
+    """
+    pending: queue.Queue = queue.Queue()
+    key = vehicle_key(options.vehicle, MISSION_KEY)
+    queryable = session.declare_queryable(key, pending.put)
+    options.log(f"fly: serving missions on {key}")
+    try:
+        while not stop.is_set():
+            try:
+                query = pending.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            _answer(query, key, options, session)
+    finally:
+        queryable.undeclare()
+
+
+def _answer(query: Any, key: str, options: FlyOptions, session: Any) -> None:
+    try:
+        mission = Mission.from_json(query.payload.to_bytes() if query.payload else b"")
+        result = fly_once(mission, options, session)
+    except SwerveError as exc:
+        query.reply_err(str(exc).encode())
+        return
+    query.reply(key, json.dumps(summary(result) | {"reason": result.reason}).encode())
+
+
+def request_mission(session: Any, vehicle: str, mission: Mission, timeout: float) -> dict:
+    """Ask a `swerve fly --serve` process to fly `mission`; returns its summary."""
+    key = vehicle_key(vehicle, MISSION_KEY)
+    for reply in session.get(key, payload=mission.to_json(), timeout=timeout):
+        if reply.ok is not None:
+            return json.loads(reply.ok.payload.to_bytes())
+        raise SwerveError(f"{key}: {reply.err.payload.to_bytes().decode(errors='replace')}")
+    raise SwerveError(f"{key}: no autonomy answered within {timeout:g} s")
