@@ -27,6 +27,9 @@ class FineanConfig:
     stale_cap: float = 10.0  # staleness of a never-observed cell (s)
     candidates: int = 15
     vehicle_radius: float = 1.0
+    # The field of view of eq. 23 is taken where the candidate rate points the sensor after
+    # this long (s); one 0.1 s cycle alone turns it too little to see anything new.
+    lookahead: float = 1.0
 
 
 def future_occupancy(
@@ -72,7 +75,7 @@ class Finean(GazePlanner):
             v = np.zeros(len(t))
         r = rewards(v, t, cfg)
         rates = self.candidate_rates(cfg.candidates)
-        seen = cells.in_view(req.yaw + rates * lim.dt, lim.fov_deg)
+        seen = cells.in_view(req.yaw + rates * cfg.lookahead, lim.fov_deg)
         score = seen @ r
         # Ties (e.g. nothing to gain anywhere) go to the smallest turn.
         best = np.flatnonzero(score >= score.max() - 1e-9)
