@@ -15,10 +15,12 @@ from __future__ import annotations
 import errno
 import hashlib
 import socket
+import struct
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import fastcrc
 from pymavlink.dialects.v20 import common as mavlink
 
 from bridge.errors import SwerveError
@@ -30,6 +32,47 @@ UNSIGNED_ALLOWED = frozenset(
     {mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_RADIO_STATUS}
 )
 _MAX_DATAGRAM = 65535
+MTU = 1400  # bytes of MAVLink per outgoing datagram (PX4 batches messages the same way)
+_HEADER_V2 = struct.Struct("<BBBBBBBHB")
+_CRC = fastcrc.crc16.mcrf4xx
+_LAYOUTS: dict[type, tuple[tuple[str, int], ...]] = {}
+
+
+def _layout(cls: type) -> tuple[tuple[str, int], ...]:
+    """(field, array length to expand or 0) in wire order, for one message class."""
+    layout = _LAYOUTS.get(cls)
+    if layout is None:
+        layout = tuple(
+            (name, n if n and ftype != "char" else 0)
+            for name, n, ftype in zip(
+                cls.ordered_fieldnames,  # type: ignore[attr-defined]
+                cls.array_lengths,  # type: ignore[attr-defined]
+                [cls.fieldtypes[cls.fieldnames.index(f)] for f in cls.ordered_fieldnames],  # type: ignore[attr-defined]
+                strict=True,
+            )
+        )
+        _LAYOUTS[cls] = layout
+    return layout
+
+
+def pack_v2(msg: Any, seq: int, system_id: int, component_id: int) -> bytes:
+    """An unsigned MAVLink 2 frame, as pymavlink's pack builds it but without its overhead."""
+    values: list[Any] = []
+    for name, n in _layout(type(msg)):
+        value = getattr(msg, name)
+        if n:
+            values.extend(value)
+        else:
+            values.append(value.encode() if isinstance(value, str) else value)
+    payload = msg.unpacker.pack(*values)
+    plen = len(payload)
+    while plen > 1 and payload[plen - 1] == 0:  # MAVLink 2 trailing-zero truncation
+        plen -= 1
+    mid = msg._header.msgId  # not msg.id: STATUSTEXT has a field of that name
+    head = _HEADER_V2.pack(0xFD, plen, 0, 0, seq, system_id, component_id, mid & 0xFFFF, mid >> 16)
+    body = head + payload[:plen]
+    crc = _CRC(body[1:] + bytes((msg.crc_extra,)), 0xFFFF)
+    return body + struct.pack("<H", crc)
 
 
 @dataclass(frozen=True)
@@ -173,12 +216,29 @@ class MavlinkLink:
                 self.stats.by_type[kind] = self.stats.by_type.get(kind, 0) + 1
         return good
 
+    def pack(self, msg: Any) -> bytes:
+        mav = self.mav
+        if mav.signing.sign_outgoing:
+            buf = msg.pack(mav)
+        else:
+            buf = pack_v2(msg, mav.seq, mav.srcSystem, mav.srcComponent)
+        mav.seq = (mav.seq + 1) % 256
+        return buf
+
     def send(self, msg: Any) -> None:
-        try:
-            buf = msg.pack(self.mav)
-        except Exception as exc:  # a bug in a message builder must not kill the link
-            raise RuntimeError(f"cannot pack {msg.get_type()}: {exc}") from exc
-        self.send_bytes(buf)
+        self.send_bytes(self.pack(msg))
+
+    def send_many(self, msgs: list[Any]) -> None:
+        """Send messages packed back to back in as few datagrams as the MTU allows."""
+        batch = b""
+        for msg in msgs:
+            buf = self.pack(msg)
+            if batch and len(batch) + len(buf) > MTU:
+                self.send_bytes(batch)
+                batch = b""
+            batch += buf
+        if batch:
+            self.send_bytes(batch)
 
     def send_bytes(self, buf: bytes) -> None:
         try:

@@ -149,7 +149,9 @@ class SitlNode:
             self.clock.stepped(sim.time_us, time.monotonic())
         self._send_broadcast()
         now = time.monotonic()
-        wake = self.clock.wake_at(sim.time_us, self._next_event_us(), now)
+        # Real time wakes every physics step, so a setpoint that just arrived is flown at
+        # once; lockstep waits for its token.
+        wake = self.clock.wake_at(sim.time_us, sim.time_us + PHYSICS_US, now)
         self._poll(min(max(wake - now, 0.0), 0.05))
 
     def _next_event_us(self) -> int:
@@ -190,14 +192,15 @@ class SitlNode:
 
     def _send_due(self, force: tuple[str, ...] = ()) -> None:
         for i, link in enumerate(self.links):
-            for msg in self.autopilot.due(i, force if i == 0 else ()):
-                link.send(msg)
+            msgs = self.autopilot.due(i, force if i == 0 else ())
+            if msgs:
+                link.send_many(msgs)
 
     def _send_broadcast(self) -> None:
         msgs = self.autopilot.drain_broadcast()
-        for msg in msgs:
+        if msgs:
             for link in self.links:
-                link.send(msg)
+                link.send_many(msgs)
 
     def _poll(self, timeout: float) -> None:
         try:
@@ -207,8 +210,9 @@ class SitlNode:
         for link in ready:
             index = self.links.index(link)
             for msg in link.receive(MAX_DATAGRAMS_PER_POLL):
-                for reply in self.autopilot.handle(msg, index):
-                    link.send(reply)
+                replies = self.autopilot.handle(msg, index)
+                if replies:
+                    link.send_many(replies)
             sysid = self.autopilot.system_id
             if link.system_id != sysid:
                 for lk in self.links:

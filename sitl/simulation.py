@@ -46,6 +46,55 @@ def _world_period_us(dt: float) -> int:
     return period_steps // n * PHYSICS_US
 
 
+class VehicleView:
+    """The `Vehicle` with its state snapshot cached until the next step, arm or disarm.
+
+    The autopilot, the streams and the world all read the state several times per tick;
+    building the snapshot once per tick keeps high speed factors cheap.
+    """
+
+    def __init__(self, vehicle: Vehicle) -> None:
+        self._vehicle = vehicle
+        self._state: VehicleState | None = None
+
+    @property
+    def state(self) -> VehicleState:
+        if self._state is None:
+            self._state = self._vehicle.state
+        return self._state
+
+    @property
+    def armed(self) -> bool:
+        return self._vehicle.armed
+
+    @property
+    def sih(self) -> SihParams:
+        return self._vehicle.sih
+
+    @property
+    def mc(self) -> McParams:
+        return self._vehicle.mc
+
+    def arm(self) -> None:
+        self._vehicle.arm()
+        self._state = None
+
+    def disarm(self) -> None:
+        self._vehicle.disarm()
+        self._state = None
+
+    def set_params(self, sih: SihParams | None = None, mc: McParams | None = None) -> None:
+        self._vehicle.set_params(sih, mc)
+
+    def step(self, setpoint: Setpoint | None, duration: float) -> None:
+        self._vehicle.step(setpoint, duration)
+        self._state = None
+
+    def reset(self, position: tuple[float, float, float], yaw: float) -> None:
+        self._vehicle.reset(position, yaw)
+        self._state = None
+
+
 class Simulation:
     """World + Vehicle + RaySensor, advanced together in simulation time."""
 
@@ -55,7 +104,9 @@ class Simulation:
         sih: SihParams | None = None,
         mc: McParams | None = None,
     ) -> None:
-        self.vehicle = Vehicle(sih or SihParams(), mc or McParams(), rate_hz=PHYSICS_HZ)
+        self.vehicle = VehicleView(
+            Vehicle(sih or SihParams(), mc or McParams(), rate_hz=PHYSICS_HZ)
+        )
         self.reset(scenario)
 
     def reset(self, scenario: Scenario) -> None:

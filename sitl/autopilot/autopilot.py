@@ -23,7 +23,7 @@ from sitl.autopilot.params import AutopilotParams, ParamStore
 from sitl.autopilot.streams import StreamSchedule
 from sitl.autopilot.telemetry import BUILDERS, Target, TelemetryFrame
 from sitl.params import McParams, SihParams
-from sitl.vehicle import Vehicle
+from sitl.simulation import VehicleView
 
 _PARAM_MESSAGES = frozenset({"PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"})
 _MISSION_MESSAGES = frozenset(
@@ -46,7 +46,7 @@ class Autopilot:
 
     def __init__(
         self,
-        vehicle: Vehicle,
+        vehicle: VehicleView,
         home: Home,
         link_rates: Sequence[dict[str, float]],
         system_id: int = 1,

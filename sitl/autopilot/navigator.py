@@ -83,11 +83,11 @@ class Loiter:
 
     def __init__(self, position: Vec3, yaw: float) -> None:
         self.position, self.yaw = position, yaw
+        self._out = NavOutput(_hold(position, yaw))
+        self._idle = NavOutput(None)
 
     def step(self, i: NavInput, dt: float) -> NavOutput:
-        if i.landed:
-            return NavOutput(None)
-        return NavOutput(_hold(self.position, self.yaw))
+        return self._idle if i.landed else self._out
 
 
 class Land:

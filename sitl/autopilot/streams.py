@@ -66,6 +66,7 @@ class StreamSchedule:
 
     def __init__(self, rates: dict[str, float], start_us: int = 0) -> None:
         self._streams: dict[str, _Stream] = {}
+        self._next: int | None = start_us
         for name in BUILDERS:
             rate = rates.get(name, 0.0)
             interval = round(1e6 / rate) if rate > 0 else 0
@@ -90,11 +91,14 @@ class StreamSchedule:
         else:
             stream.interval_us = max(int(interval_us), 1000)  # 1 kHz at most
         stream.next_us = now_us
+        self._next = self._earliest()
         return True
 
     def due(self, now_us: int) -> list[str]:
         """Names of the streams due at `now_us`, advancing their deadlines."""
-        out = []
+        out: list[str] = []
+        if self._next is None or self._next > now_us:
+            return out
         for stream in self._streams.values():
             interval = stream.interval_us
             if interval > 0 and stream.next_us <= now_us:
@@ -102,12 +106,17 @@ class StreamSchedule:
                 stream.next_us += interval
                 if stream.next_us <= now_us:  # fell behind by more than a period
                     stream.next_us = now_us + interval
+        self._next = self._earliest()
         return out
 
     def next_due_us(self) -> int | None:
+        return self._next
+
+    def _earliest(self) -> int | None:
         times = [s.next_us for s in self._streams.values() if s.interval_us > 0]
         return min(times) if times else None
 
     def reset(self, now_us: int) -> None:
         for stream in self._streams.values():
             stream.next_us = now_us
+        self._next = self._earliest()
