@@ -12,6 +12,8 @@ Lockstep (`LockstepClock`), the protocol between `swerve sitl --lockstep` and an
 1. The world advances in control periods of `run.dt` (0.1 s; 25 physics steps inside).
 2. After each period the SITL sends telemetry stamped with the new simulation time: at least
    LOCAL_POSITION_NED, ATTITUDE and ODOMETRY, plus HEARTBEAT and any stream due at that time.
+   While it waits for the token it repeats those three every 0.1 s wall (same time, same
+   state), so a late joiner or a lost datagram does not stall the protocol.
 3. The autonomy answers with a SET_POSITION_TARGET_LOCAL_NED on the API link whose
    `time_boot_ms` equals the SITL's current simulation time_boot_ms (the newest telemetry
    stamp). That setpoint is the token: it is applied and the world advances one period.

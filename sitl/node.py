@@ -27,6 +27,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.autopilot.autopilot import Autopilot
 from sitl.autopilot.geo import Home
 from sitl.autopilot.streams import API_RATES, GCS_RATES
+from sitl.autopilot.telemetry import BUILDERS
 from sitl.clock import LockstepClock, RealTimeClock
 from sitl.endpoint import MavlinkLink, instance_links
 from sitl.scenario import Scenario
@@ -35,6 +36,7 @@ from sitl.simulation import PHYSICS_US, Simulation, StepInfo
 MAX_CHUNK_US = 20_000  # the commander runs at least at 50 Hz of simulation time
 MAX_DATAGRAMS_PER_POLL = 256
 LOCKSTEP_TELEMETRY = ("LOCAL_POSITION_NED", "ATTITUDE", "ODOMETRY")
+LOCKSTEP_REMIND = 0.1  # wall s between repeats of the current time while waiting for a token
 StepListener = Callable[[StepInfo], None]
 
 
@@ -82,6 +84,7 @@ class SitlNode:
         self._calls: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
         self._running = False
         self._setpoint: Any = None
+        self._told_time_at = 0.0
 
     def _make_clock(self) -> RealTimeClock | LockstepClock:
         if self.config.lockstep:
@@ -128,7 +131,7 @@ class SitlNode:
         """Run until `stop()` (or for `duration` wall seconds)."""
         self._running = True
         if self.config.lockstep:  # tell the autonomy the time it has to answer
-            self._send_due(force=LOCKSTEP_TELEMETRY)
+            self._send_lockstep_time()
         end = None if duration is None else time.monotonic() + duration
         while self._running:
             self.run_once()
@@ -146,7 +149,12 @@ class SitlNode:
             self._advance_to(target - target % PHYSICS_US)
             if self.config.lockstep:
                 self._send_due(force=LOCKSTEP_TELEMETRY)
+                self._told_time_at = time.monotonic()
             self.clock.stepped(sim.time_us, time.monotonic())
+        elif self.config.lockstep and wall - self._told_time_at > LOCKSTEP_REMIND:
+            # Still waiting for the token: repeat the current time for late joiners and lost
+            # datagrams (the same state again, so determinism is untouched).
+            self._send_lockstep_time()
         self._send_broadcast()
         now = time.monotonic()
         # Real time wakes every physics step, so a setpoint that just arrived is flown at
@@ -195,6 +203,11 @@ class SitlNode:
             msgs = self.autopilot.due(i, force if i == 0 else ())
             if msgs:
                 link.send_many(msgs)
+
+    def _send_lockstep_time(self) -> None:
+        frame = self.autopilot.frame()
+        self.links[0].send_many([BUILDERS[name](frame) for name in LOCKSTEP_TELEMETRY])
+        self._told_time_at = time.monotonic()
 
     def _send_broadcast(self) -> None:
         msgs = self.autopilot.drain_broadcast()
