@@ -75,5 +75,5 @@ def check_failsafes(i: FailsafeInputs) -> FailsafeEvent | None:
         and i.last_gcs_heartbeat is not None
         and i.now - i.last_gcs_heartbeat > i.com_dl_loss_t
     ):
-        return FailsafeEvent("no connection to the ground control station", dll)
+        return FailsafeEvent("ground station lost", dll)
     return None

@@ -1,0 +1,96 @@
+"""The SITL node in process: collisions, step listeners, reset, and PX4's data-link failsafe."""
+
+from __future__ import annotations
+
+import math
+
+from ap_harness import Harness
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl.autopilot import modes
+from sitl.autopilot.commander import BOOT_TIME
+from sitl.node import NodeConfig, SitlNode
+from sitl.scenario import parse_scenario
+from sitl.simulation import StepInfo
+
+INSTANCE, GCS_PORT = 19, 14669
+
+
+def _incoming(on_collision: str) -> dict:
+    """One obstacle heading straight at the parked vehicle."""
+    return {
+        "name": "incoming",
+        "obstacles": {"items": [{"position": [4.0, 14.0], "velocity": [0.0, -5.0], "radius": 1.0}]},
+        "run": {"on_collision": on_collision},
+    }
+
+
+def test_collisions_listeners_crash_and_reset() -> None:
+    scenario = parse_scenario(_incoming("crash"), "test")
+    node = SitlNode(scenario, NodeConfig(instance=INSTANCE, gcs_port=GCS_PORT, speed=40.0))
+    infos: list[StepInfo] = []
+    node.add_step_listener(infos.append)
+    try:
+        node.run(duration=0.15)  # 6 s of simulation time
+        assert node.stats.collisions >= 1
+        assert node.autopilot.commander.crashed
+        assert node.autopilot.commander.arm().code == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+        times = [i.time for i in infos]
+        assert times == sorted(times) and len(times) >= 100
+        assert sum(i.scan is not None for i in infos) >= 40  # sensor at 1 / run.dt
+        hit = next(i for i in infos if i.collisions)
+        assert hit.collisions[0].kind == "dynamic" and hit.collisions[0].obstacle == 0
+        assert math.dist(hit.map_xy, (4.0, 4.0)) < 0.01
+        assert hit.obstacles.positions.shape == (1, 2)
+
+        calm = parse_scenario({"name": "calm"}, "test")
+        node.call_soon(lambda: node.reset(calm))
+        node.run_once()
+        assert node.sim.scenario.name == "calm" and not node.autopilot.commander.crashed
+        assert node.sim.time_us < 100_000
+    finally:
+        node.close()
+
+
+def test_datalink_loss_failsafe_with_nav_dll_act(harness: Harness) -> None:
+    h = harness
+    h.ap.params.set("NAV_DLL_ACT", 2)  # RTL
+    h.ap.params.set("COM_DL_LOSS_T", 3)
+    h.ap.params.set("RTL_RETURN_ALT", 4.0)
+    h.send(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3))
+    h.run(BOOT_TIME + 0.1)
+    h.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.command(mavlink.MAV_CMD_NAV_TAKEOFF)
+    quiet = 3.0 - BOOT_TIME - 0.2  # until just before COM_DL_LOSS_T after the heartbeat
+    assert h.run(quiet, until=lambda: h.ap.commander.failsafe is not None) is False
+    assert h.run(2.0, until=lambda: h.ap.commander.failsafe is not None)
+    assert h.ap.commander.mode == modes.RTL
+    assert any("ground station lost" in t for t in h.texts)
+
+
+def test_command_int_reposition(harness: Harness) -> None:
+    h = harness
+    h.run(BOOT_TIME + 0.1)
+    h.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.command(mavlink.MAV_CMD_NAV_TAKEOFF)
+    assert h.run(15.0, until=lambda: h.ap.commander.mode == modes.LOITER)
+    lat, lon, _ = h.ap.home.to_global(3.0, -2.0, 0.0)
+    msg = mavlink.MAVLink_command_int_message(
+        1,
+        1,
+        mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        mavlink.MAV_CMD_DO_REPOSITION,
+        0,
+        0,
+        -1,
+        0,
+        0,
+        math.nan,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        4.0,
+    )
+    (ack,) = h.send(msg)
+    assert ack.command == mavlink.MAV_CMD_DO_REPOSITION and ack.result == 0
+    h.run(10.0)
+    assert math.dist(h.state.position, (3.0, -2.0, -4.0)) < 0.2
