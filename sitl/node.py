@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import queue
 import select
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -57,6 +58,7 @@ class NodeStats:
     loops: int = 0
     chunks: int = 0
     collisions: int = 0
+    handler_errors: int = 0
 
 
 class SitlNode:
@@ -223,13 +225,22 @@ class SitlNode:
         for link in ready:
             index = self.links.index(link)
             for msg in link.receive(MAX_DATAGRAMS_PER_POLL):
-                replies = self.autopilot.handle(msg, index)
+                try:
+                    replies = self.autopilot.handle(msg, index)
+                except Exception as exc:  # a hostile message must not stop the vehicle
+                    self._handler_error(msg, exc)
+                    continue
                 if replies:
                     link.send_many(replies)
             sysid = self.autopilot.system_id
             if link.system_id != sysid:
                 for lk in self.links:
                     lk.system_id = sysid
+
+    def _handler_error(self, msg: Any, exc: Exception) -> None:
+        self.stats.handler_errors += 1
+        if self.stats.handler_errors <= 10:  # say it, but do not let a flood fill the log
+            print(f"swerve sitl: dropped {msg.get_type()}: {exc!r}", file=sys.stderr, flush=True)
 
     def _on_setpoint(self, msg: Any) -> None:
         if isinstance(self.clock, LockstepClock):

@@ -194,7 +194,7 @@ def get_home_position(ctx: CommandContext, _c: CommandArgs, _s: StreamSchedule) 
 
 
 def set_message_interval(ctx: CommandContext, c: CommandArgs, s: StreamSchedule) -> Reply:
-    if not math.isfinite(c.p1):
+    if not math.isfinite(c.p1) or math.isinf(c.p2):
         return _code(mavlink.MAV_RESULT_DENIED)
     msg_id = int(c.p1)
     if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:

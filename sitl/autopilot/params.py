@@ -132,6 +132,8 @@ class ParamStore:
     def set(self, name: str, value: float | int) -> float | int:
         """Set a parameter (converted to its type); returns the stored value."""
         info = self._infos[name]
+        if not math.isfinite(value):
+            return self.get(name)
         stored: float | int = int(value) if info.type == ParamType.INT32 else float(value)
         if not _within_bounds(self._fields[name], stored):
             return self.get(name)  # PX4-like: the old value is echoed back
