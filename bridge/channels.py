@@ -16,8 +16,10 @@ from bridge.schemas.registry import TOPICS, split_key, topic_schema
 
 MAVLINK_TOPIC = "/mavlink"
 SCENARIO_TOPIC = "/scenario"
-FORMAT_VERSION = 1
-"""Version of the log layout; `swerve analyze` refuses files newer than it understands."""
+FORMAT_VERSION = 2
+"""Version of the log layout; `swerve analyze` reads every format up to it and refuses
+newer files. 1: obstacles, trajectory and tracks as one array per column; 2: as arrays of
+row objects (readable by Foxglove's JSON Schema reader)."""
 METADATA_NAME = "swerve"
 RECORDER_METADATA_NAME = "swerve.recorder"
 RESULT_METADATA_NAME = "swerve.result"

@@ -145,7 +145,10 @@ class Plan(JsonMessage):
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Plan:
-        t, x, y, vx, vy, yaw = columns(data.get("trajectory", ()), "t", "x", "y", "vx", "vy", "yaw")
+        trajectory, tracks = data.get("trajectory", ()), data.get("tracks", [])
+        if isinstance(trajectory, dict):  # log format 1: one array per column
+            trajectory, tracks = _format1_rows(trajectory, tracks)
+        t, x, y, vx, vy, yaw = columns(trajectory, "t", "x", "y", "vx", "vy", "yaw")
         return cls(
             stamp=float(data["stamp"]),
             status=data["status"],
@@ -155,7 +158,7 @@ class Plan(JsonMessage):
             yaws=yaw,
             yaw=float(data["yaw"]),
             goal=tuple(data["goal"]),  # type: ignore[arg-type]
-            tracks=TrackedObstacles.from_dict(data.get("tracks", [])),
+            tracks=TrackedObstacles.from_dict(tracks),
             cycle_time=float(data["cycle_time"]),
             planner=str(data.get("planner", "")),
             gaze=str(data.get("gaze", "")),
@@ -194,3 +197,28 @@ class Plan(JsonMessage):
         },
         "required": ["stamp", "status", "yaw", "goal", "trajectory", "cycle_time"],
     }
+
+
+def _format1_rows(trajectory: dict[str, Any], tracks: dict[str, Any]) -> tuple[list, list]:
+    """Trajectory and tracks as logs of format 1 stored them (one array per column)."""
+    samples = [
+        {"t": t, "x": p[0], "y": p[1], "vx": v[0], "vy": v[1], "yaw": yaw}
+        for t, p, v, yaw in zip(
+            trajectory["times"],
+            trajectory["positions"],
+            trajectory["velocities"],
+            trajectory["yaws"],
+            strict=True,
+        )
+    ]
+    believed = [
+        {"id": i, "x": p[0], "y": p[1], "vx": v[0], "vy": v[1], "radius": r}
+        for i, p, v, r in zip(
+            tracks.get("ids", []),
+            tracks.get("positions", []),
+            tracks.get("velocities", []),
+            tracks.get("radii", []),
+            strict=True,
+        )
+    ]
+    return samples, believed

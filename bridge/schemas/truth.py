@@ -138,7 +138,10 @@ class SimTruth(JsonMessage):
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SimTruth:
-        x, y, vx, vy, r = columns(data.get("obstacles", ()), "x", "y", "vx", "vy", "radius")
+        obstacles = data.get("obstacles", ())
+        if isinstance(obstacles, dict):  # log format 1: one array per column
+            obstacles = _rows_from_format1(obstacles)
+        x, y, vx, vy, r = columns(obstacles, "x", "y", "vx", "vy", "radius")
         return cls(
             stamp=float(data["stamp"]),
             vehicle=VehicleTruth.from_dict(data["vehicle"]),
@@ -192,3 +195,13 @@ class SimTruth(JsonMessage):
         },
         "required": ["stamp", "vehicle", "obstacles"],
     }
+
+
+def _rows_from_format1(obstacles: dict[str, Any]) -> list[dict[str, Any]]:
+    """Obstacles as logs of format 1 stored them (positions/velocities/radii arrays)."""
+    return [
+        {"x": p[0], "y": p[1], "vx": v[0], "vy": v[1], "radius": r}
+        for p, v, r in zip(
+            obstacles["positions"], obstacles["velocities"], obstacles["radii"], strict=True
+        )
+    ]

@@ -16,7 +16,7 @@ import pytest
 from mcap.reader import make_reader
 from synthetic_flight import FlightScript, fly
 
-from bridge.channels import MAVLINK_TOPIC, SCENARIO_TOPIC
+from bridge.channels import FORMAT_VERSION, MAVLINK_TOPIC, SCENARIO_TOPIC
 from bridge.errors import SwerveError
 from bridge.recorder import McapSink, Recorder, RecordingInfo
 from bridge.recover import recover
@@ -96,7 +96,8 @@ def test_times_payloads_and_metadata(recorded: tuple) -> None:
     assert parse_scenario(json.loads(scenario[0].data)) == SCENARIO
     swerve = metadata["swerve"]
     assert swerve["seed"] == "3" and swerve["planner"] == "scripted"
-    assert swerve["command_line"] == "swerve test" and swerve["format_version"] == "1"
+    assert swerve["command_line"] == "swerve test"
+    assert swerve["format_version"] == str(FORMAT_VERSION)
     assert swerve["swerve_version"]
     assert metadata["swerve.result"]["outcome"] == "timeout"
     assert json.loads(metadata["swerve.recorder"]["dropped"]) == {}
@@ -156,7 +157,7 @@ def test_records_zenoh_keys_with_attached_stamps(tmp_path: Path) -> None:
 
 CHILD = textwrap.dedent(
     """
-    import sys
+    import sys, time
     from bridge.recorder import Recorder, RecordingInfo
     from bridge.schemas import SimTruth, VehicleTruth
     recorder = Recorder.to_file(sys.argv[1], RecordingInfo(), flush_interval=0.05,
@@ -166,8 +167,9 @@ CHILD = textwrap.dedent(
         recorder.record("sim/truth", SimTruth(i * 0.01, VehicleTruth((i, 0), (0, 0), 0.0),
                                               [], [], []))
         i += 1
-        if i % 500 == 0:
-            print(i, flush=True)
+        if i % 100 == 0:
+            print(recorder.stats().messages, flush=True)  # written by the recorder thread
+            time.sleep(0.01)
     """
 )
 
@@ -182,23 +184,23 @@ def test_sigkilled_recording_recovers_up_to_last_chunk(tmp_path: Path) -> None:
     )
     try:
         deadline = time.monotonic() + 20.0
-        count = 0
-        while count < 3000 and time.monotonic() < deadline:
-            count = int(child.stdout.readline() or 0)
-        time.sleep(0.3)
+        written = 0
+        while written < 1500 and time.monotonic() < deadline:
+            written = int(child.stdout.readline() or 0)
+        time.sleep(0.5)  # ten flush intervals: what was written by now is on disk
     finally:
         os.kill(child.pid, signal.SIGKILL)
         child.wait(10)
-    assert count >= 3000
+    assert written >= 1500
     with open(path, "rb") as f, pytest.raises(Exception):  # noqa: B017 (no footer: any error)
         list(make_reader(f).iter_messages())
     fixed = tmp_path / "fixed.mcap"
     result = recover(path, fixed)
-    assert not result.complete and result.messages >= 1000
+    assert not result.complete and result.messages >= written
     _channels, messages, metadata = read_all(fixed)
     xs = [SimTruth.from_json(m.data).vehicle.position[0] for _t, m in messages]
     assert xs == list(range(len(xs)))  # contiguous from the start: complete chunks only
-    assert metadata["swerve"]["format_version"] == "1"
+    assert metadata["swerve"]["format_version"] == str(FORMAT_VERSION)
 
 
 def test_recover_of_complete_file_keeps_everything(recorded: tuple, tmp_path: Path) -> None:

@@ -213,3 +213,64 @@ def test_gif_animation(success: tuple[Path, FlightTruth], tmp_path: Path) -> Non
 
     gif = animate_flight(load_flight(success[0]), tmp_path / "flight.gif", max_frames=4)
     assert gif.read_bytes()[:6] == b"GIF89a"
+
+
+def _as_format1(message: dict) -> dict:
+    """A truth or plan payload as swerve's log format 1 laid it out (column arrays)."""
+    if "obstacles" in message:
+        rows = message["obstacles"]
+        message["obstacles"] = {
+            "positions": [[o["x"], o["y"]] for o in rows],
+            "velocities": [[o["vx"], o["vy"]] for o in rows],
+            "radii": [o["radius"] for o in rows],
+        }
+    if "trajectory" in message:
+        samples, tracks = message["trajectory"], message["tracks"]
+        message["trajectory"] = {
+            "times": [s["t"] for s in samples],
+            "positions": [[s["x"], s["y"]] for s in samples],
+            "velocities": [[s["vx"], s["vy"]] for s in samples],
+            "yaws": [s["yaw"] for s in samples],
+        }
+        message["tracks"] = {
+            "ids": [k["id"] for k in tracks],
+            "positions": [[k["x"], k["y"]] for k in tracks],
+            "velocities": [[k["vx"], k["vy"]] for k in tracks],
+            "radii": [k["radius"] for k in tracks],
+        }
+    return message
+
+
+def test_reads_logs_of_format_1(success: tuple[Path, FlightTruth], tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+
+    old = tmp_path / "format1.mcap"
+    with open(success[0], "rb") as src, open(old, "wb") as dst:
+        reader = make_reader(src)
+        writer = Writer(dst)
+        writer.start()
+        ids: dict[int, int] = {}
+        for schema, channel, message in reader.iter_messages():
+            if channel.id not in ids:
+                sid = (
+                    writer.register_schema(schema.name, schema.encoding, schema.data)
+                    if schema
+                    else 0
+                )
+                ids[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, sid, channel.metadata
+                )
+            data = message.data
+            if channel.topic.endswith(("sim/truth", "autonomy/plan")):
+                data = json.dumps(_as_format1(json.loads(data))).encode()
+            writer.add_message(ids[channel.id], message.log_time, data, message.publish_time)
+        for record in reader.iter_metadata():
+            metadata = dict(record.metadata)
+            if record.name == "swerve":
+                metadata["format_version"] = "1"
+            writer.add_metadata(record.name, metadata)
+        writer.finish()
+    then, now = analyze_file(old), analyze_file(success[0])
+    assert then.outcome == now.outcome and then.path_length_m == now.path_length_m
+    assert then.min_clearance_m == now.min_clearance_m
+    assert then.planner_cycle_ms == now.planner_cycle_ms
