@@ -159,6 +159,7 @@ class McapSink:
         self._file.close()
 
 
+_BATCH = 2000  # queue items between flush-deadline checks
 # Queue items: (kind, key, payload, log_time_ns or None, publish_time_ns)
 _ZENOH, _MAVLINK, _MESSAGE, _SCENARIO, _METADATA = range(5)
 
@@ -347,14 +348,17 @@ class Recorder:
         try:
             self._declare_design_channels()
             while True:
-                while self._queue:
+                # in batches, so a producer that never lets the queue drain still gets flushed
+                for _ in range(min(len(self._queue), _BATCH)):
                     self._handle(*self._queue.popleft())
                 now = time.monotonic()
                 if now >= next_flush:
                     for sink in self._sinks:
                         sink.flush()
                     next_flush = now + self._flush_interval
-                if self._stopping and not self._queue:
+                if self._queue:
+                    continue
+                if self._stopping:
                     return
                 self._wake.wait(0.02)
                 self._wake.clear()

@@ -95,7 +95,8 @@ class SessionConfig:
     def to_zenoh(self) -> zenoh.Config:
         config = zenoh.Config()
         _insert(config, "scouting/multicast/enabled", False)
-        _insert(config, "connect/retry", {"period_init_ms": 100, "period_max_ms": 1000})
+        # a spoke started before its hub connects within 0.2 s of the hub coming up
+        _insert(config, "connect/retry", {"period_init_ms": 50, "period_max_ms": 200})
         if self.router is not None:
             _insert(config, "mode", "client")
             _insert(config, "connect/endpoints", [self.router])

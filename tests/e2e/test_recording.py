@@ -1,5 +1,5 @@
 """A real flight round-trips through its MCAP log: `swerve fly --record` against
-`swerve sitl --lockstep` (instance 40, Zenoh tcp/127.0.0.1:17450), then `swerve analyze`."""
+`swerve sitl --lockstep` (instance 27, Zenoh tcp/127.0.0.1:17450), then `swerve analyze`."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import math
 import struct
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,7 @@ from bridge.schemas import TOPICS, SimTruth
 from scenarios.cli import main
 
 SWERVE = Path(sys.executable).parent / "swerve"
-INSTANCE, ZENOH, GCS_PORT = 40, "tcp/127.0.0.1:17450", 14690
+INSTANCE, ZENOH, GCS_PORT = 27, "tcp/127.0.0.1:17450", 14677
 SCENARIO = {
     "name": "e2e-recording",
     "seed": 11,
@@ -47,21 +48,31 @@ def flight(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, st
     scenario = out / "scenario.yaml"
     scenario.write_text(yaml.safe_dump(SCENARIO))
     mcap = out / "flight.mcap"
-    fly = subprocess.Popen(
-        [str(SWERVE), "fly", "--connect", f"udpin://127.0.0.1:{14540 + INSTANCE}",
-         "--instance", str(INSTANCE), "--scenario", str(scenario), "--zenoh", ZENOH,
-         "--timeout", "30", "--hover", "--record", str(mcap)],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-    )  # fmt: skip
-    sitl = subprocess.Popen(
-        [str(SWERVE), "sitl", str(scenario), "--lockstep", "--instance", str(INSTANCE),
-         "--zenoh", ZENOH, "--gcs-port", str(GCS_PORT)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
+    # The SITL first, so the autonomy's Zenoh session finds the hub at once (a lockstep SITL
+    # holds at t = 0 until the autonomy answers, so nothing is missed meanwhile).
+    sitl_log = out / "sitl.log"
+    with sitl_log.open("w") as log:
+        sitl = subprocess.Popen(
+            [str(SWERVE), "sitl", str(scenario), "--lockstep", "--instance", str(INSTANCE),
+             "--zenoh", ZENOH, "--gcs-port", str(GCS_PORT)],
+            stdout=log, stderr=subprocess.STDOUT,
+        )  # fmt: skip
     try:
-        output, _ = fly.communicate(timeout=120.0)
+        deadline = time.monotonic() + 30.0
+        while "swerve sitl:" not in sitl_log.read_text() and time.monotonic() < deadline:
+            assert sitl.poll() is None, sitl_log.read_text()
+            time.sleep(0.05)
+        fly = subprocess.Popen(
+            [str(SWERVE), "fly", "--connect", f"udpin://127.0.0.1:{14540 + INSTANCE}",
+             "--instance", str(INSTANCE), "--scenario", str(scenario), "--zenoh", ZENOH,
+             "--timeout", "30", "--hover", "--record", str(mcap)],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        )  # fmt: skip
+        try:
+            output, _ = fly.communicate(timeout=120.0)
+        finally:
+            _stop(fly)
     finally:
-        _stop(fly)
         _stop(sitl)
     lines = [line for line in output.splitlines() if line.startswith("fly: outcome=")]
     assert lines, output[-2000:]
