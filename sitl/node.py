@@ -37,6 +37,7 @@ from sitl.simulation import PHYSICS_US, Simulation, StepInfo
 MAX_CHUNK_US = 20_000  # the commander runs at least at 50 Hz of simulation time
 MAX_DATAGRAMS_PER_POLL = 256
 LOCKSTEP_TELEMETRY = ("LOCAL_POSITION_NED", "ATTITUDE", "ODOMETRY")
+MIN_HEARTBEAT_WALL = 1.0  # wall s: the slowest heartbeat, whatever the simulation speed
 LOCKSTEP_REMIND = 0.1  # wall s between repeats of the current time while waiting for a token
 StepListener = Callable[[StepInfo], None]
 
@@ -87,6 +88,7 @@ class SitlNode:
         self._running = False
         self._setpoint: Any = None
         self._told_time_at = 0.0
+        self._heartbeat_wall = [time.monotonic()] * len(self.links)
 
     def _make_clock(self) -> RealTimeClock | LockstepClock:
         if self.config.lockstep:
@@ -159,6 +161,7 @@ class SitlNode:
             self._send_lockstep_time()
         self._send_broadcast()
         now = time.monotonic()
+        self._heartbeat_floor(now)
         # Real time wakes every physics step, so a setpoint that just arrived is flown at
         # once; lockstep waits for its token.
         wake = self.clock.wake_at(sim.time_us, sim.time_us + PHYSICS_US, now)
@@ -205,6 +208,16 @@ class SitlNode:
             msgs = self.autopilot.due(i, force if i == 0 else ())
             if msgs:
                 link.send_many(msgs)
+                if any(m.get_type() == "HEARTBEAT" for m in msgs):
+                    self._heartbeat_wall[i] = time.monotonic()
+
+    def _heartbeat_floor(self, wall: float) -> None:
+        """At least one HEARTBEAT per wall second, however slowly simulation time runs
+        (slow lockstep partners, --speed < 1): clients declare a vehicle lost after 3 s."""
+        for i, link in enumerate(self.links):
+            if wall - self._heartbeat_wall[i] >= MIN_HEARTBEAT_WALL:
+                link.send(BUILDERS["HEARTBEAT"](self.autopilot.frame()))
+                self._heartbeat_wall[i] = wall
 
     def _send_lockstep_time(self) -> None:
         frame = self.autopilot.frame()
