@@ -169,3 +169,50 @@ def test_corrupted_log_is_one_line_error(flight: tuple[Path, dict], tmp_path: Pa
     assert main(["analyze", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"swerve: {bad}:") and "\n" not in err
+
+
+def test_sigkilled_flight_log_recovers(tmp_path: Path, capsys) -> None:
+    """`swerve fly --record` killed mid-flight (2x real time, instance 28): the complete chunks
+    of its log survive, and `swerve analyze --recover` scores what they hold."""
+    scenario = tmp_path / "scenario.yaml"
+    scenario.write_text(yaml.safe_dump(SCENARIO))
+    mcap = tmp_path / "killed.mcap"
+    sitl_log = tmp_path / "sitl.log"
+    with sitl_log.open("w") as log:
+        sitl = subprocess.Popen(
+            [str(SWERVE), "sitl", str(scenario), "--instance", "28", "--speed", "2",
+             "--zenoh", "tcp/127.0.0.1:17451", "--gcs-port", "14678"],
+            stdout=log, stderr=subprocess.STDOUT,
+        )  # fmt: skip
+    fly = None
+    try:
+        deadline = time.monotonic() + 30.0
+        while "swerve sitl:" not in sitl_log.read_text() and time.monotonic() < deadline:
+            assert sitl.poll() is None, sitl_log.read_text()
+            time.sleep(0.05)
+        fly = subprocess.Popen(
+            [str(SWERVE), "fly", "--connect", "udpin://127.0.0.1:14568", "--instance", "28",
+             "--scenario", str(scenario), "--zenoh", "tcp/127.0.0.1:17451",
+             "--timeout", "30", "--record", str(mcap)],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        )  # fmt: skip
+        deadline = time.monotonic() + 40.0
+        while time.monotonic() < deadline:
+            line = fly.stdout.readline()
+            if "OFFBOARD" in line or not line:
+                break
+        time.sleep(2.0)  # wall time: two recorder flushes of flight in OFFBOARD
+        fly.kill()
+        fly.wait(5.0)
+    finally:
+        if fly is not None:
+            _stop(fly)
+        _stop(sitl)
+    assert main(["analyze", str(mcap)]) == 2
+    assert "truncated" in capsys.readouterr().err
+    assert main(["analyze", str(mcap), "--recover", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "cut short" in captured.err
+    report = json.loads(captured.out)
+    assert report["time_in_mode_s"].get("OFFBOARD", 0.0) > 0.5
+    assert report["path_length_m"] > 0.5
