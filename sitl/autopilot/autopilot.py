@@ -114,6 +114,13 @@ class Autopilot:
                 if self.on_offboard_setpoint is not None:
                     self.on_offboard_setpoint(msg)
             return []
+        if kind == "SET_ATTITUDE_TARGET":
+            if msg.target_system in (0, self.system_id):
+                hover = float(self.params.get("MPC_THR_HOVER"))
+                self.offboard.receive_attitude(msg, self._time_us / 1e6, hover)
+                if self.on_offboard_setpoint is not None:
+                    self.on_offboard_setpoint(msg)
+            return []
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
             return handle_command(self, msg, self.streams[link])
         if kind == "SET_MODE":

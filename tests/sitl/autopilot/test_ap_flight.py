@@ -171,3 +171,22 @@ def test_commands_px4_answers(harness: Harness) -> None:
     # A command for another system gets no answer.
     other = mavlink.MAVLink_command_long_message(7, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
     assert h.send(other) == []
+
+
+def test_set_attitude_target_thrust_and_tilt(harness: Harness) -> None:
+    h = harness
+    _airborne(h)
+    pitch = math.radians(-8.0)  # nose down: accelerate north
+    q = [math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0]
+    msg = mavlink.MAVLink_set_attitude_target_message(0, 1, 1, 0x07, q, 0.0, 0.0, 0.0, 0.5)
+    h.send(msg)
+    assert h.set_mode(6) == ACCEPTED
+    for _ in range(15):
+        h.send(msg)
+        h.run(0.1)
+    assert h.state.velocity[0] > 1.0 and abs(h.state.velocity[1]) < 0.2
+    climb = mavlink.MAVLink_set_attitude_target_message(0, 1, 1, 0x07, [1, 0, 0, 0], 0, 0, 0, 0.6)
+    for _ in range(10):
+        h.send(climb)
+        h.run(0.1)
+    assert h.state.velocity[2] < -0.5  # more than hover thrust: climbing
