@@ -398,3 +398,27 @@ class Recorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+FOXGLOVE_PORT = 8765
+
+
+def add_recording_arguments(parser: Any) -> None:
+    """`--record FILE.mcap` and `--foxglove [PORT]`, the same on sitl, fly and demo."""
+    parser.add_argument("--record", metavar="FILE.mcap", type=Path, help="record to MCAP")
+    parser.add_argument(
+        "--foxglove",
+        metavar="PORT",
+        type=int,
+        nargs="?",
+        const=FOXGLOVE_PORT,
+        help=f"serve the flight live to Foxglove on ws://127.0.0.1:PORT (default {FOXGLOVE_PORT})",
+    )
+
+
+def recorder_from_args(args: Any, info: RecordingInfo) -> Recorder | None:
+    """The recorder those two flags ask for, or None if neither was given."""
+    path, port = getattr(args, "record", None), getattr(args, "foxglove", None)
+    if path is None and port is None:
+        return None
+    return Recorder.open(path, foxglove_port=port, info=info)

@@ -26,7 +26,7 @@ from bridge.foxglove import (
     VisualDeriver,
     visual_channel,
 )
-from bridge.recorder import Recorder
+from bridge.recorder import Recorder, RecordingInfo
 from bridge.schemas import Plan, SimTruth, TrackedObstacles, VehicleTruth
 from bridge.schemas.registry import PLAN, TRUTH
 
@@ -163,3 +163,19 @@ def test_busy_port_is_one_line_error() -> None:
             LiveView(port=18902)
     finally:
         live.close()
+
+
+def test_recording_flags(tmp_path: Path) -> None:
+    import argparse
+
+    from bridge.recorder import add_recording_arguments, recorder_from_args
+
+    parser = argparse.ArgumentParser()
+    add_recording_arguments(parser)
+    assert recorder_from_args(parser.parse_args([]), RecordingInfo()) is None
+    args = parser.parse_args(["--record", str(tmp_path / "f.mcap"), "--foxglove", "18904"])
+    recorder = recorder_from_args(args, RecordingInfo(planner="p"))
+    assert recorder is not None
+    recorder.close()
+    assert (tmp_path / "f.mcap").stat().st_size > 0
+    assert parser.parse_args(["--foxglove"]).foxglove == 8765
