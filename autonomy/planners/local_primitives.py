@@ -23,11 +23,13 @@ from autonomy.planners.min_jerk import evaluate, quintic_coefficients
 class LocalPrimitivesConfig:
     headings: int = 72
     target_distance: float = 3.0  # radius of the temporary-target circle (m)
-    duration_scales: tuple[float, ...] = (1.0, 1.5, 2.2)
+    duration_scales: tuple[float, ...] = (1.0, 1.6)
+    max_duration: float = 3.5  # s
     speed_scales: tuple[float, ...] = (1.0, 0.5)  # end speeds, as fractions of the cruise
     turn_weight: float = 1.0  # cost per rad of heading change from the current velocity
     time_weight: float = 0.3  # cost per second of segment duration
-    chunk: int = 32  # candidates checked per vectorised batch, in rank order
+    chunk: int = 8  # candidates confirmed per vectorised batch, in rank order
+    coarse_stride: int = 3  # cycles between the samples of the first, coarse check
     speed_tolerance: float = 1.05
     check_horizon: float = 2.0  # s of constant-velocity track prediction trusted
     tail: Literal["brake", "coast"] = "brake"  # how a segment is continued in the check
@@ -90,7 +92,7 @@ class LocalPrimitives(Planner):
         scales = np.asarray(cfg.duration_scales)
         pf, vf = np.tile(pf, (len(scales), 1)), np.tile(vf, (len(scales), 1))
         dirs = np.tile(dirs, (len(scales), 1))
-        duration = (scales[:, None] * base_t[None, :]).reshape(-1)
+        duration = np.minimum((scales[:, None] * base_t[None, :]).reshape(-1), cfg.max_duration)
         speed = float(np.linalg.norm(req.velocity))
         heading = req.velocity / speed if speed > 0.3 else to_goal / max(d_goal, 1e-9)
         turn = np.arccos(np.clip(dirs @ heading, -1.0, 1.0))
@@ -102,16 +104,24 @@ class LocalPrimitives(Planner):
         return pf, vf, duration, cost
 
     def _sample(
-        self, req: PlanRequest, pf: np.ndarray, vf: np.ndarray, duration: np.ndarray
+        self,
+        req: PlanRequest,
+        pf: np.ndarray,
+        vf: np.ndarray,
+        duration: np.ndarray,
+        stride: int = 1,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Local times (K,) and p, v, a (B, K, 2) of segments plus braking tails."""
+        """Local times (K,) and p, v, a (B, K, 2) of segments plus braking tails.
+
+        Sampled every `stride` cycles (the last sample always kept).
+        """
         lim = self.limits
         if self.config.tail == "brake":
             tail = float(np.linalg.norm(vf, axis=1).max()) / lim.a_max
         else:
             tail = self.config.coast_time
         k = int(np.ceil((duration.max() + tail) / lim.dt)) + 1
-        t = lim.dt * np.arange(k)
+        t = lim.dt * np.unique(np.r_[np.arange(0, k, stride), k - 1])
         zeros = np.zeros_like(pf)
         a0 = req.acceleration
         a0_norm = float(np.linalg.norm(a0))
@@ -130,60 +140,61 @@ class LocalPrimitives(Planner):
         m = past[:, :, None]
         return t, np.where(m, bp, p), np.where(m, bv, v), np.where(m, ba, a)
 
-    def _plan(self, req: PlanRequest) -> Trajectory | None:
-        """Best safe candidate by cost plus clearance penalty, checked in rank order.
+    def _check(
+        self, req: PlanRequest, t: np.ndarray, p: np.ndarray, v: np.ndarray, a: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per candidate: first unsafe sample (K if none), smallest track gap, static safety."""
+        cfg, lim = self.config, self.limits
+        # A start state already past a limit (tracking overshoot) must not exclude all.
+        v_cap = max(lim.v_max, float(np.linalg.norm(req.velocity))) * cfg.speed_tolerance
+        within = (np.linalg.norm(v[:, 1:], axis=2).max(axis=1) <= v_cap) & (
+            np.linalg.norm(a[:, 1:], axis=2).max(axis=1) <= lim.a_max * cfg.accel_tolerance
+        )
+        times = req.time + t[1:]
+        pts = p[:, 1:]
+        unsafe = static_hits(req.grid, pts, lim.radius)
+        static_ok = ~unsafe.any(axis=1) & within
+        gap = np.full(len(p), np.inf)
+        near = times - req.tracks.stamp <= cfg.check_horizon
+        if len(req.tracks) and near.any():
+            gaps = dynamic_gaps(req.tracks, pts[:, near], times[near], lim.radius)
+            unsafe[:, near] |= gaps < lim.margin
+            gap = gaps.min(axis=1)
+        unsafe[~within] = True
+        first = np.where(unsafe.any(axis=1), unsafe.argmax(axis=1), unsafe.shape[1])
+        return first, gap, static_ok
 
-        Candidates are taken in chunks of increasing heuristic cost; the penalty for passing
-        closer than `clearance_target` to a track is never negative, so once the best
-        penalised cost found is below the next chunk's raw cost the search stops.
+    def _plan(self, req: PlanRequest) -> Trajectory | None:
+        """Best safe candidate by cost plus clearance penalty.
+
+        Every candidate is first checked on a coarse time grid (a failure there is a failure
+        for sure), ranked by cost plus a penalty for passing closer than `clearance_target`
+        to a track, and then confirmed at full resolution in rank order.
         """
         cfg, lim = self.config, self.limits
         pf, vf, duration, cost = self._candidates(req)
-        order = np.argsort(cost, kind="stable")
         self._evasive = None
-        latest, best, best_cost = -np.inf, None, np.inf
-        v_cap = max(lim.v_max, float(np.linalg.norm(req.velocity))) * cfg.speed_tolerance
+        t, p, v, a = self._sample(req, pf, vf, duration, cfg.coarse_stride)
+        first, gap, static_ok = self._check(req, t, p, v, a)
+        passed = first == len(t) - 1
+        shortfall = np.maximum(cfg.clearance_target - gap, 0.0)
+        total = np.where(passed, cost + cfg.clearance_weight * shortfall, np.inf)
+        order = np.argsort(total, kind="stable")[: int(passed.sum())]
         for start in range(0, len(order), cfg.chunk):
             idx = order[start : start + cfg.chunk]
-            if cost[idx[0]] >= best_cost:
-                break
             t, p, v, a = self._sample(req, pf[idx], vf[idx], duration[idx])
-            # A start state already past a limit (tracking overshoot) must not exclude all.
-            speed_ok = np.linalg.norm(v, axis=2).max(axis=1) <= v_cap
-            accel_ok = np.linalg.norm(a, axis=2).max(axis=1) <= lim.a_max * cfg.accel_tolerance
-            ok = np.flatnonzero(speed_ok & accel_ok)
-            if not ok.size:
-                continue
-            times = req.time + t[1:]
-            pts = p[ok, 1:]
-            unsafe = static_hits(req.grid, pts, lim.radius)
-            gap = np.full(len(ok), np.inf)
-            near = times - req.tracks.stamp <= cfg.check_horizon
-            if len(req.tracks) and near.any():
-                gaps = dynamic_gaps(req.tracks, pts[:, near], times[near], lim.radius)
-                unsafe[:, near] |= gaps < lim.margin
-                gap = gaps.min(axis=1)
-            first = np.where(unsafe.any(axis=1), unsafe.argmax(axis=1), unsafe.shape[1])
-            safe = first == unsafe.shape[1]
-            if safe.any():
-                shortfall = np.maximum(cfg.clearance_target - gap, 0.0)
-                total = np.where(safe, cost[idx[ok]] + cfg.clearance_weight * shortfall, np.inf)
-                b = int(np.argmin(total))
-                if total[b] < best_cost:
-                    c = ok[b]
-                    best_cost, best = (
-                        float(total[b]),
-                        Trajectory(req.time, lim.dt, p[c], v[c], a[c]),
-                    )
-            elif best is None:
-                # Nothing safe yet: remember the statically safe one keeping the widest gap.
-                static_ok = ~static_hits(req.grid, pts, lim.radius).any(axis=1)
-                score = np.where(static_ok, gap, -np.inf) if cfg.fallback == "widest" else first
-                b = int(np.argmax(score))
-                if score[b] > latest:
-                    latest, c = score[b], ok[b]
-                    self._evasive = Trajectory(req.time, lim.dt, p[c], v[c], a[c])
-        return best
+            first_fine, _, _ = self._check(req, t, p, v, a)
+            ok = np.flatnonzero(first_fine == len(t) - 1)
+            if ok.size:
+                c = ok[0]
+                return Trajectory(req.time, lim.dt, p[c], v[c], a[c])
+        if cfg.evasive_fallback:
+            score = np.where(static_ok, gap, -np.inf) if cfg.fallback == "widest" else first
+            c = int(np.argmax(score))
+            if np.isfinite(score[c]):
+                _, p, v, a = self._sample(req, pf[c : c + 1], vf[c : c + 1], duration[c : c + 1])
+                self._evasive = Trajectory(req.time, lim.dt, p[0], v[0], a[0])
+        return None
 
     def _fallback(self, req: PlanRequest) -> Trajectory | None:
-        return self._evasive if self.config.evasive_fallback else None
+        return self._evasive

@@ -30,15 +30,21 @@ def quintic_coefficients(
     return np.stack((p0, v0, 0.5 * a0, c3, c4, c5), axis=1)
 
 
+def _horner(coefficients: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """sum_n c[:, n] t^n for coefficients (B, N, 2) at times t (B, K, 1)."""
+    out = np.broadcast_to(coefficients[:, -1, None, :], (*t.shape[:2], 2)).copy()
+    for n in range(coefficients.shape[1] - 2, -1, -1):
+        out *= t
+        out += coefficients[:, n, None, :]
+    return out
+
+
+_DV = np.arange(1, 6, dtype=np.float64)[None, :, None]  # d/dt of t^n: n t^(n-1)
+_DA = (np.arange(2, 6) * np.arange(1, 5)).astype(np.float64)[None, :, None]
+
+
 def evaluate(coefficients: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, ...]:
     """Position, velocity, acceleration (B, K, 2) of B segments at local times t (B, K)."""
+    tt = t[:, :, None]
     c = coefficients
-    t = t[:, :, None]
-    one = np.ones_like(t)
-    basis_p = np.stack((one, t, t**2, t**3, t**4, t**5), axis=2)  # (B, K, 6, 1)
-    basis_v = np.stack((0 * t, one, 2 * t, 3 * t**2, 4 * t**3, 5 * t**4), axis=2)
-    basis_a = np.stack((0 * t, 0 * t, 2 * one, 6 * t, 12 * t**2, 20 * t**3), axis=2)
-    p = np.einsum("bkn,bni->bki", basis_p[..., 0], c)
-    v = np.einsum("bkn,bni->bki", basis_v[..., 0], c)
-    a = np.einsum("bkn,bni->bki", basis_a[..., 0], c)
-    return p, v, a
+    return _horner(c, tt), _horner(c[:, 1:] * _DV, tt), _horner(c[:, 2:] * _DA, tt)

@@ -185,7 +185,8 @@ class Mpc(Planner):
         )
         self._z: np.ndarray | None = None
         self.solves = 0
-        self.failures = 0
+        self.failures = 0  # cycles without a usable plan (the base class then brakes)
+        self.qp_failures = 0  # of which the QP itself failed
 
     def reset(self) -> None:
         super().reset()
@@ -267,6 +268,7 @@ class Mpc(Planner):
             step = np.asarray(sol["x"]).ravel()
             if not self._qp.stats()["success"] or not np.all(np.isfinite(step)):
                 self.failures += 1
+                self.qp_failures += 1
                 self._z = None
                 return None
             z = z + step
