@@ -95,7 +95,6 @@ def run_fly(args: argparse.Namespace) -> int:
             with contextlib.suppress(KeyboardInterrupt):
                 serve(options, session, stop)
             return 0
-        print(f"fly: listening on {args.connect}, waiting for the autopilot", flush=True)
         mission = Mission(
             scenario=scenario,
             planner=args.planner or scenario.autonomy.planner,

@@ -31,14 +31,14 @@ from autonomy.link.perception import Perception, PerceptionFeed
 from bridge.errors import SwerveError
 
 MAV_RESULT_ACCEPTED = 0
+TIME_EPS = 1e-7  # s: autopilot times are whole microseconds
 # Our link carries only what the node reads (Hz by MAVLink message id; 0 = off), the way
 # companion computers trim PX4's onboard streams: less to encode, send and parse per step.
 LEAN_STREAMS: dict[int, float] = {
-    30: 30.0,  # ATTITUDE (yaw, yaw rate), with LOCAL_POSITION_NED at its 30 Hz
+    30: 10.0,  # ATTITUDE (ODOMETRY carries the attitude the node uses)
     31: 0.0,  # ATTITUDE_QUATERNION
     105: 0.0,  # HIGHRES_IMU
     33: 0.0,  # GLOBAL_POSITION_INT
-    331: 0.0,  # ODOMETRY
     141: 0.0,  # ALTITUDE
     74: 0.0,  # VFR_HUD
     24: 0.0,  # GPS_RAW_INT
@@ -76,7 +76,6 @@ class NodeConfig:
     takeoff_timeout: float = 40.0  # autopilot seconds
     land_timeout: float = 60.0
     engage_ticks: int = 5  # setpoints streamed before OFFBOARD is requested
-    telemetry_grace: float = 0.25  # wall s to wait for telemetry catching up with a frame
     lean_streams: bool = True  # ask the autopilot for only the streams the node reads
 
     def __post_init__(self) -> None:
@@ -148,6 +147,7 @@ class FlightNode:
         self._last_tick_time = -math.inf
         self._last_tick_ms = 0
         self._last_frame_time = None  # autopilot time when the last frame arrived
+        self._heard_stamp = -math.inf
         self._last_send = 0.0
         self._ticks = 0
         self._offboard_seen = False
@@ -166,6 +166,10 @@ class FlightNode:
 
     def _preflight(self) -> None:
         c = self.config
+        # The link is bound (or connected) by now; a lockstepped SITL may start after this.
+        self.log(
+            f"fly: listening on {getattr(self.link, 'url', 'zenoh')}, waiting for the autopilot"
+        )
         info = self.link.connect(c.connect_timeout)
         if not info.is_px4 or not info.is_multicopter:
             raise SwerveError(
@@ -190,45 +194,48 @@ class FlightNode:
 
     # -- the tick loop ----------------------------------------------------------------------
     def _wait_tick(self) -> _Tick | None:
-        """Block until the next control tick (or None when asked to stop)."""
+        """Block until the next control tick (or None when asked to stop).
+
+        A tick is the first telemetry at least one period after the last tick. In flight it
+        also waits for the perception frame of that instant (stamp within half a period),
+        but not longer than `frame_wait`: a quiet sensor is the safety check's business.
+        """
         c = self.config
         keepalive = 1.0 / c.stream_hz
         frame_wait = max(c.perception_timeout / 2.0, keepalive)
-        start = time.monotonic()
-        frame: Perception | None = None
-        frame_seen_at = 0.0
+        fresh_since: float | None = None
         fds = [self.link.fileno()] + ([self.feed.fileno()] if self.feed else [])
         while not self._stop:
             self.link.poll(0.0)
             state = self.link.state()
+            frame = self._new_frame(state)
             now = time.monotonic()
-            if self.feed is not None:
-                self.feed.drain()
-                latest = self.feed.latest()
-                if frame is None and latest is not None and latest.stamp > self._last_stamp:
-                    frame, frame_seen_at = latest, now
-                    if state is not None:
-                        self._last_frame_time = state.time
-                        if latest.stamp < state.time - c.period / 2:  # a step behind: skip
-                            self._last_stamp, frame = latest.stamp, None
-            if state is not None:
-                frame_ms = round(frame.stamp * 1000.0) if frame is not None else 0
-                if frame is not None and (
-                    state.time_ms >= frame_ms or now - frame_seen_at > c.telemetry_grace
-                ):
+            if state is not None and state.time >= self._last_tick_time + c.period - TIME_EPS:
+                fresh_since = now if fresh_since is None else fresh_since
+                in_flight = self.feed is not None and self._phase == "fly"
+                if frame is not None and frame.stamp >= state.time - c.period / 2 - TIME_EPS:
                     self._last_stamp = frame.stamp
-                    return _Tick(state, frame, max(state.time_ms, frame_ms))
-                # Before OFFBOARD the stack is not flying, so telemetry alone paces the ticks;
-                # in flight a tick waits for its frame, unless the sensor went quiet.
-                fresh = state.time >= self._last_tick_time + c.period - 1e-6
-                need_frame = self.feed is not None and self._phase == "fly"
-                if fresh and (not need_frame or now - start > frame_wait):
+                    stamp = max(state.time_ms, round(frame.stamp * 1000.0))
+                    return _Tick(state, frame if in_flight else None, stamp)
+                if not in_flight or now - fresh_since > frame_wait:
                     return _Tick(state, None, state.time_ms)
             if now - self._last_send >= keepalive:
                 self._keepalive(state)
             timeout = max(0.0, min(keepalive - (now - self._last_send), frame_wait))
             select.select(fds, [], [], timeout)
         return None
+
+    def _new_frame(self, state: VehicleState | None) -> Perception | None:
+        """The newest perception frame not used yet; notes when the sensor was last heard."""
+        if self.feed is None:
+            return None
+        self.feed.drain()
+        latest = self.feed.latest()
+        if latest is None or latest.stamp <= self._last_stamp:
+            return None
+        if state is not None and latest.stamp != self._heard_stamp:
+            self._heard_stamp, self._last_frame_time = latest.stamp, state.time
+        return latest
 
     def _keepalive(self, state: VehicleState | None) -> None:
         if state is None or not self._streaming:
@@ -262,93 +269,100 @@ class FlightNode:
     _hold_setpoint: Setpoint | None = None
 
     def _fly(self) -> FlightResult:
-        c = self.config
+        """The tick loop. Within a tick, commands go first and the tick's setpoint last: in
+        lockstep that setpoint lets the world advance, so every command lands at the same
+        simulation time in every run."""
         status = self.link.status()
         if status.armed and status.in_air:
             self.log(f"fly: taking over in the air (mode {status.mode})")
-            phase = "engage"
+            self._phase = "engage"
         else:
-            phase = "arm"
+            self._phase = "arm"
         self._streaming = True
-        t_takeoff = t_offboard = None
-        engage_ticks = 0
-        path, last_xy = 0.0, None
         outcome, reason = "", ""
         while True:
-            self._phase = phase
             tick = self._wait_tick()
             if tick is None:
                 outcome, reason = "interrupted", "SIGINT"
                 break
             self._ticks += 1
-            st, stamp = tick.state, tick.stamp_ms
-            self._last_tick_ms, self._last_tick_time = stamp, st.time
-            status = self.link.status()
-            hold = self._hold_at(st, stamp)
-            if self._hold_setpoint is None or phase != "fly":
-                self._hold_setpoint = hold
-            if phase == "arm":
-                self._send(hold)
-                t_takeoff = st.time if t_takeoff is None else t_takeoff
-                if not status.armable:  # pre-arm checks pending (e.g. estimator warming up)
-                    if st.time - t_takeoff > c.health_timeout:
-                        raise SwerveError(
-                            f"fly: refusing to fly: not armable after "
-                            f"{c.health_timeout:g} s of autopilot time"
-                        )
-                    continue
-                self._command(self.link.arm, "arm")
-                self._command(lambda: self.link.takeoff(math.nan), "takeoff")
-                t_takeoff, phase = st.time, "takeoff"
-                continue
-            if phase == "takeoff":
-                self._send(hold)
-                climbed = -st.position[2] >= min(self.limits.takeoff_altitude, c.altitude) - 0.3
-                if climbed and status.mode in (HOLD, "AUTO.TAKEOFF", "OFFBOARD"):
-                    phase = "engage"
-                elif st.time - t_takeoff > c.takeoff_timeout:
-                    raise SwerveError(f"fly: takeoff did not complete in {c.takeoff_timeout:g} s")
-                continue
-            if phase == "engage":
-                self._send(hold)
-                engage_ticks += 1
-                if engage_ticks >= c.engage_ticks:
-                    self._command(lambda: self.link.set_mode("OFFBOARD"), "OFFBOARD")
-                    t_offboard, phase = st.time, "fly"
-                    self.log(f"fly: OFFBOARD at t={st.time:.1f} s")
-                continue
-            # phase == "fly"
-            if status.mode == "OFFBOARD":
-                self._offboard_seen = True
-            elif self._offboard_seen:
-                outcome, reason = "mode_change", f"mode changed to {status.mode}"
-                self._streaming = False
-                break
-            xy = (st.position[0], st.position[1])
-            if last_xy is not None:
-                path += math.dist(xy, last_xy)
-            last_xy = xy
-            verdict = self._safety(st, tick, t_offboard)
-            if verdict:
+            self._last_tick_ms, self._last_tick_time = tick.stamp_ms, tick.state.time
+            setpoint, verdict = self._step(tick, self.link.status())
+            if verdict is not None:
                 outcome, reason = verdict
                 break
-            decision = self.brain.update(st, tick.perception)
-            setpoint = self._setpoint(decision, stamp)
             self._send(setpoint)
             if self.on_tick is not None:
                 self.on_tick(tick, setpoint)
-            if decision.reached or math.dist(xy, c.goal) <= c.goal_tolerance:
-                outcome = "success"
-                break
-            if decision.deadlock:
-                outcome, reason = "deadlock", "no feasible plan at rest"
-                break
-        flight_time = (self._last_tick_time - t_offboard) if t_offboard is not None else 0.0
+        flight_time = self._last_tick_time - self._t_offboard if self._t_offboard else 0.0
         if outcome != "mode_change":
             self._finish(outcome)
         return FlightResult(
-            outcome, flight_time, path, self._ticks, self.link.counters.setpoints_sent, reason
+            outcome, flight_time, self._path, self._ticks, self.link.counters.setpoints_sent, reason
         )
+
+    _t_start: float | None = None
+    _t_offboard: float | None = None
+    _engaged = 0
+    _path = 0.0
+    _last_xy: tuple[float, float] | None = None
+
+    def _step(self, tick: _Tick, status) -> tuple[Setpoint, tuple[str, str] | None]:
+        """One tick of the current phase: commands, then the setpoint to send (or an end)."""
+        c, st = self.config, tick.state
+        hold = self._hold_at(st, tick.stamp_ms)
+        if self._phase != "fly":
+            self._hold_setpoint = hold
+        self._t_start = st.time if self._t_start is None else self._t_start
+        if self._phase == "arm":
+            if not status.armable:  # pre-arm checks pending (e.g. estimator warming up)
+                if st.time - self._t_start > c.health_timeout:
+                    raise SwerveError(
+                        f"fly: refusing to fly: not armable after {c.health_timeout:g} s"
+                    )
+                return hold, None
+            self._command(self.link.arm, "arm")
+            self._command(lambda: self.link.takeoff(math.nan), "takeoff")
+            self._t_start, self._phase = st.time, "takeoff"
+            return hold, None
+        if self._phase == "takeoff":
+            climbed = -st.position[2] >= min(self.limits.takeoff_altitude, c.altitude) - 0.3
+            if climbed and status.mode in (HOLD, "AUTO.TAKEOFF", "OFFBOARD"):
+                self._phase = "engage"
+            elif st.time - self._t_start > c.takeoff_timeout:
+                raise SwerveError(f"fly: takeoff did not complete in {c.takeoff_timeout:g} s")
+            return hold, None
+        if self._phase == "engage":
+            self._engaged += 1
+            if self._engaged > c.engage_ticks:  # PX4 wants a setpoint history first
+                self._command(lambda: self.link.set_mode("OFFBOARD"), "OFFBOARD")
+                self._t_offboard, self._phase = st.time, "fly"
+                self.log(f"fly: OFFBOARD at t={st.time:.1f} s")
+                return self._fly_step(tick, status)
+            return hold, None
+        return self._fly_step(tick, status)
+
+    def _fly_step(self, tick: _Tick, status) -> tuple[Setpoint, tuple[str, str] | None]:
+        c, st = self.config, tick.state
+        if status.mode == "OFFBOARD":
+            self._offboard_seen = True
+        elif self._offboard_seen:  # an operator (or a failsafe) took over: do not fight it
+            self._streaming = False
+            return self._hold_at(st, tick.stamp_ms), ("mode_change", f"mode {status.mode}")
+        xy = (st.position[0], st.position[1])
+        if self._last_xy is not None:
+            self._path += math.dist(xy, self._last_xy)
+        self._last_xy = xy
+        hold = self._hold_at(st, tick.stamp_ms)
+        if math.dist(xy, c.goal) <= c.goal_tolerance:
+            return hold, ("success", "")
+        verdict = self._safety(st, tick, self._t_offboard or st.time)
+        if verdict:
+            return hold, verdict
+        decision = self.brain.update(st, tick.perception)
+        if decision.deadlock:
+            return hold, ("deadlock", "no feasible plan at rest")
+        return self._setpoint(decision, tick.stamp_ms), None
 
     def _safety(self, st: VehicleState, tick: _Tick, t_offboard: float) -> tuple[str, str] | None:
         c = self.config
@@ -365,11 +379,9 @@ class FlightNode:
         return None
 
     def _finish(self, outcome: str) -> None:
-        """Brake, hand back to Hold, then land (waiting for touchdown) or hover."""
+        """Hand back to Hold (PX4 brakes to a stop there), then land (waiting for the
+        touchdown, still ticking so a lockstepped world keeps going) or hover."""
         c = self.config
-        state = self.link.state()
-        if outcome != "success" and state is not None and self._phase == "fly":
-            self._send(self._hold_at(state, self._last_tick_ms))  # brake where we are
         self._stop = False
         with _ignore_errors(self.log):
             self._command(lambda: self.link.set_mode(HOLD), "Hold")
@@ -384,8 +396,9 @@ class FlightNode:
                 tick = self._wait_tick()
                 if tick is None:
                     break
-                self._send(self._hold_at(tick.state, tick.stamp_ms))
                 self._last_tick_ms, self._last_tick_time = tick.stamp_ms, tick.state.time
+                self._hold_setpoint = self._hold_at(tick.state, tick.stamp_ms)
+                self._send(self._hold_setpoint)
                 status = self.link.status()
                 if not status.armed or tick.state.time - t0 > c.land_timeout:
                     break

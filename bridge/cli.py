@@ -51,13 +51,15 @@ def run_bridge_command(args: argparse.Namespace) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
     where = args.router or ", ".join(config.listen + config.connect)
-    print(f"bridge: MAVLink {', '.join(urls)} <-> Zenoh {where}", flush=True)
     try:
         stats = run_bridge(
             urls,
             session,
             stop,
             on_vehicle=lambda v: print(f"bridge: vehicle swerve/{v}", flush=True),
+            on_ready=lambda: print(
+                f"bridge: MAVLink {', '.join(urls)} <-> Zenoh {where}", flush=True
+            ),
         )
     finally:
         session.close()

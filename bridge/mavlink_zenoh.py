@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import select
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -102,6 +103,8 @@ class VehicleBridge:
             (math.nan, math.nan, math.nan),
         )
         self._heartbeat: Any = None
+        self._last_odometry: fmu.VehicleOdometry | None = None
+        self._last_put = 0.0
         self._in_air_since = 0
         self._last_us = 0
         self._acks: dict[int, tuple[threading.Event, list[Any]]] = {}
@@ -113,16 +116,16 @@ class VehicleBridge:
         if kind == "LOCAL_POSITION_NED":
             self._last_us = msg.time_boot_ms * 1000
             q, rates = self._attitude
-            self._odometry.put(
-                fmu.VehicleOdometry(
-                    timestamp=self._last_us,
-                    timestamp_sample=self._last_us,
-                    position=(msg.x, msg.y, msg.z),
-                    q=q,  # type: ignore[arg-type]
-                    velocity=(msg.vx, msg.vy, msg.vz),
-                    angular_velocity=rates,
-                )
+            self._last_odometry = fmu.VehicleOdometry(
+                timestamp=self._last_us,
+                timestamp_sample=self._last_us,
+                position=(msg.x, msg.y, msg.z),
+                q=q,  # type: ignore[arg-type]
+                velocity=(msg.vx, msg.vy, msg.vz),
+                angular_velocity=rates,
             )
+            self._odometry.put(self._last_odometry)
+            self._last_put = time.monotonic()
             self.link.stats.telemetry += 1
         elif kind == "ATTITUDE_QUATERNION":
             self._attitude = ((msg.q1, msg.q2, msg.q3, msg.q4), self._attitude[1])
@@ -143,6 +146,17 @@ class VehicleBridge:
             if waiting is not None:
                 waiting[1].append(msg)
                 waiting[0].set()
+
+    def republish(self, quiet: float) -> None:
+        """Repeat the latest odometry and status after `quiet` wall seconds without news.
+
+        A subscriber that joins late (or a lockstepped SITL that holds still until the
+        autonomy's first answer) still learns where the vehicle is: the topics act latched.
+        """
+        if self._last_odometry is not None and time.monotonic() - self._last_put >= quiet:
+            self._odometry.put(self._last_odometry)
+            self._publish_status()
+            self._last_put = time.monotonic()
 
     def _publish_status(self) -> None:
         hb = self._heartbeat
@@ -257,17 +271,26 @@ def run_bridge(
     session: Any,
     stop: threading.Event,
     on_vehicle: Callable[[str], None] | None = None,
+    on_ready: Callable[[], None] | None = None,
+    latch_period: float = 0.5,
 ) -> BridgeStats:
-    """Bridge every link until `stop` is set (the CLI sets it on SIGINT/SIGTERM)."""
+    """Bridge every link until `stop` is set (the CLI sets it on SIGINT/SIGTERM).
+
+    `on_ready` runs once every link is open (bound or connected).
+    """
     stats = BridgeStats()
     endpoints = [MavlinkEndpoint(url, session, stats) for url in urls]
+    if on_ready is not None:
+        on_ready()
     announced = 0
     try:
         while not stop.is_set():
-            ready, _, _ = select.select([e.conn.fd for e in endpoints], [], [], 0.2)
+            ready, _, _ = select.select([e.conn.fd for e in endpoints], [], [], latch_period / 2)
             for endpoint in endpoints:
                 if endpoint.conn.fd in ready:
                     endpoint.drain()
+                for bridge in endpoint.vehicles.values():
+                    bridge.republish(latch_period)
             while on_vehicle is not None and announced < len(stats.vehicles):
                 on_vehicle(stats.vehicles[announced])
                 announced += 1

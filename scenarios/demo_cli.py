@@ -17,6 +17,7 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario", metavar="FILE", help="another scenario YAML instead")
     p.add_argument("--instance", type=int, default=0, help="SITL instance (ports +I)")
     p.add_argument("--zenoh", metavar="ENDPOINT", help="Zenoh hub endpoint of the SITL")
+    p.add_argument("--gcs-port", type=int, default=14550, help="the SITL's GCS link target port")
     p.add_argument("--planner", help="trajectory planner (scenario's default)")
     p.add_argument("--gaze", help="gaze planner (scenario's default)")
     p.add_argument("--no-record", dest="record", action="store_false", help="skip flight.mcap")
@@ -37,6 +38,7 @@ def run_demo_command(args: argparse.Namespace) -> int:
             scenario=scenario,
             instance=args.instance,
             zenoh=args.zenoh,
+            gcs_port=args.gcs_port,
             planner=args.planner,
             gaze=args.gaze,
             record=args.record,

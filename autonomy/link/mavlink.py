@@ -1,8 +1,9 @@
 """PX4 offboard control over MAVLink, as MAVSDK's Offboard plugin does it on the wire.
 
-Telemetry comes from LOCAL_POSITION_NED (position, velocity, `time_boot_ms`) and ATTITUDE
-(yaw, yaw rate); health from SYS_STATUS (GPS bit = local position ok, PREARM_CHECK = armable)
-and EXTENDED_SYS_STATE (landed state); mode and arming from the HEARTBEAT of compid 1.
+Telemetry comes from ODOMETRY (position, attitude, body velocity and rates of one instant;
+LOCAL_POSITION_NED + ATTITUDE when an autopilot does not stream it); health from SYS_STATUS
+(GPS bit = local position ok, PREARM_CHECK = armable) and EXTENDED_SYS_STATE (landed state);
+mode and arming from the HEARTBEAT of compid 1.
 Setpoints are SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_LOCAL_NED carrying position,
 velocity, acceleration, yaw and yaw rate, stamped with the telemetry's `time_boot_ms`.
 Single-threaded on purpose: the node calls `poll` and nothing races its state.
@@ -23,14 +24,17 @@ from autonomy.link.base import (
     LinkCounters,
     LinkError,
     Setpoint,
+    Vec3,
     VehicleLink,
     VehicleState,
     VehicleStatus,
     px4_mode_name,
 )
-from bridge.mavlink import open_connection, wait_heartbeat
+from bridge.errors import SwerveError
+from bridge.mavlink import open_connection
 
 MAV_AUTOPILOT_PX4 = 12
+MAV_TYPE_GCS = 6
 MAV_FRAME_LOCAL_NED = 1
 MULTICOPTER_TYPES = frozenset({2, 3, 4, 13, 14, 15})  # quad, coax, heli, hexa, octo, tri
 SENSOR_GPS = 0x20
@@ -56,6 +60,9 @@ class MavlinkLink(VehicleLink):
         self._target = (1, 1)
         self._state: VehicleState | None = None
         self._yaw = (0.0, 0.0)
+        self._odometry_seen = False
+        self._heartbeat_msg = None
+        self._sys_status_seen = False
         self._status = VehicleStatus()
         self._acks: dict[int, int] = {}
         self._params: dict[str, float] = {}
@@ -64,6 +71,7 @@ class MavlinkLink(VehicleLink):
             "SYS_STATUS": self._on_sys_status,
             "EXTENDED_SYS_STATE": self._on_extended_sys_state,
             "LOCAL_POSITION_NED": self._on_local_position,
+            "ODOMETRY": self._on_odometry,
             "ATTITUDE": self._on_attitude,
             "STATUSTEXT": self._on_status_text_msg,
             "COMMAND_ACK": self._on_ack,
@@ -72,16 +80,35 @@ class MavlinkLink(VehicleLink):
 
     # -- connection -------------------------------------------------------------------------
     def connect(self, timeout: float) -> AutopilotInfo:
-        msg = wait_heartbeat(self.conn, self.url, timeout)
-        self._target = (msg.get_srcSystem(), msg.get_srcComponent())
-        self._on_heartbeat(msg)
+        """Wait for the autopilot's HEARTBEAT and first SYS_STATUS.
+
+        Meanwhile every new telemetry time from a compid-1 sender is answered with a
+        zero-velocity setpoint stamped with it (ignored outside OFFBOARD, as PX4 ignores the
+        stream MAVSDK sends before `Offboard.start`): a lockstepped simulator that holds
+        still until it is answered then gets to the instant where it sends its heartbeat.
+        """
+        deadline = time.monotonic() + timeout
+        answered = -1
+        while (heartbeat := self._heartbeat_msg) is None or not self._sys_status_seen:
+            if time.monotonic() > deadline:
+                if heartbeat is None:
+                    raise SwerveError(
+                        f"--connect: {self.url}: no autopilot heartbeat within {timeout:g} s"
+                    )
+                raise SwerveError(f"--connect: {self.url}: no SYS_STATUS within {timeout:g} s")
+            self.poll(0.05)
+            state = self._state
+            if state is not None and state.time_ms != answered:
+                answered = state.time_ms
+                self.send_setpoint(Setpoint(answered, velocity=(0.0, 0.0, 0.0)))
+        self._target = (heartbeat.get_srcSystem(), heartbeat.get_srcComponent())
         return AutopilotInfo(
             system_id=self._target[0],
             component_id=self._target[1],
-            vehicle_type=msg.type,
-            autopilot=msg.autopilot,
-            is_px4=msg.autopilot == MAV_AUTOPILOT_PX4,
-            is_multicopter=msg.type in MULTICOPTER_TYPES,
+            vehicle_type=heartbeat.type,
+            autopilot=heartbeat.autopilot,
+            is_px4=heartbeat.autopilot == MAV_AUTOPILOT_PX4,
+            is_multicopter=heartbeat.type in MULTICOPTER_TYPES,
         )
 
     def set_message_hook(self, hook: Callable[[bytes, bool], None] | None) -> None:
@@ -116,15 +143,23 @@ class MavlinkLink(VehicleLink):
         return handled
 
     def _handle(self, msg) -> None:
-        if self._hook is not None and msg.get_type() != "BAD_DATA":
+        kind = msg.get_type()
+        if self._hook is not None and kind != "BAD_DATA":
             self._hook(bytes(msg.get_msgbuf()), False)
-        if (msg.get_srcSystem(), msg.get_srcComponent()) != self._target:
+        source = (msg.get_srcSystem(), msg.get_srcComponent())
+        if self._heartbeat_msg is None and source[1] == 1:  # not connected: the first autopilot
+            if kind == "HEARTBEAT" and msg.type != MAV_TYPE_GCS and msg.autopilot != 8:
+                self._heartbeat_msg, self._target = msg, source
+            elif kind in ("ODOMETRY", "LOCAL_POSITION_NED"):
+                self._target = source
+        if source != self._target:
             return
         handler = self._handlers.get(msg.get_type())
         if handler is not None:
             handler(msg)
 
     def _on_heartbeat(self, msg) -> None:
+        self._heartbeat_msg = msg
         s = self._status
         self._status = VehicleStatus(
             mode=px4_mode_name(msg.custom_mode) if msg.base_mode & 1 else "UNKNOWN",
@@ -136,6 +171,7 @@ class MavlinkLink(VehicleLink):
         )
 
     def _on_sys_status(self, msg) -> None:
+        self._sys_status_seen = True
         health = msg.onboard_control_sensors_health
         present = msg.onboard_control_sensors_present
         s = self._status
@@ -159,7 +195,28 @@ class MavlinkLink(VehicleLink):
             armable=s.armable,
         )
 
+    def _on_odometry(self, msg) -> None:
+        """The whole estimate in one message (PX4 streams it at 30 Hz): position and attitude
+        of one instant, so no LOCAL_POSITION_NED / ATTITUDE pairing can race."""
+        if msg.frame_id != MAV_FRAME_LOCAL_NED:
+            return
+        self._odometry_seen = True
+        self.counters.telemetry_received += 1
+        w, x, y, z = msg.q
+        velocity = (msg.vx, msg.vy, msg.vz)
+        if msg.child_frame_id != MAV_FRAME_LOCAL_NED:  # body FRD, as PX4 sends it
+            velocity = _rotate((w, x, y, z), velocity)
+        self._state = VehicleState(
+            time=msg.time_usec / 1e6,
+            position=(msg.x, msg.y, msg.z),
+            velocity=velocity,
+            yaw=math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+            yaw_rate=msg.yawspeed,
+        )
+
     def _on_local_position(self, msg) -> None:
+        if self._odometry_seen:
+            return
         self.counters.telemetry_received += 1
         self._state = VehicleState(
             time=msg.time_boot_ms / 1000.0,
@@ -254,6 +311,16 @@ class MavlinkLink(VehicleLink):
             interval = -1.0 if hz <= 0 else 1e6 / hz
             with contextlib.suppress(LinkError):  # an autopilot without the stream: fine
                 self.command(511, (float(message_id), interval), timeout=1.0)
+
+
+def _rotate(q: tuple[float, float, float, float], v: tuple[float, float, float]) -> Vec3:
+    """Rotate `v` from body FRD to NED by the unit quaternion `q` = (w, x, y, z)."""
+    w, x, y, z = q
+    vx, vy, vz = v
+    # v' = v + 2 w (u x v) + 2 u x (u x v), with u = (x, y, z)
+    cx, cy, cz = y * vz - z * vy, z * vx - x * vz, x * vy - y * vx
+    dx, dy, dz = y * cz - z * cy, z * cx - x * cz, x * cy - y * cx
+    return (vx + 2 * (w * cx + dx), vy + 2 * (w * cy + dy), vz + 2 * (w * cz + dz))
 
 
 def _type_mask(setpoint: Setpoint) -> int:
