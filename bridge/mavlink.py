@@ -97,8 +97,11 @@ def open_connection(
 ):
     """Open a pymavlink connection (MAVLink 2) for `url`; one-line errors when it cannot."""
     endpoint = url if isinstance(url, Endpoint) else parse_connection(url)
-    os.environ.setdefault("MAVLINK20", "1")
     from pymavlink import mavutil
+
+    if "MAVLINK20" not in os.environ:  # PX4 and MAVSDK speak MAVLink 2
+        os.environ["MAVLINK20"] = "1"
+        mavutil.set_dialect(mavutil.current_dialect)
 
     if endpoint.scheme == "udpin":
         _probe_udp_bind(endpoint)

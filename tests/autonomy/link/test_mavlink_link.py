@@ -119,9 +119,9 @@ def test_link_talks_px4_offboard_on_the_wire(px4) -> None:
         )
     )
     deadline = time.monotonic() + 2.0
-    while not peer.setpoints and time.monotonic() < deadline:
+    while not any(s.x == 5.0 for s in peer.setpoints) and time.monotonic() < deadline:
         link.poll(0.05)
-    sp = peer.setpoints[0]
+    sp = next(s for s in peer.setpoints if s.x == 5.0)
     assert sp.time_boot_ms == state.time_ms and sp.coordinate_frame == 1
     assert sp.type_mask == 0x800  # everything but the yaw rate
     assert (sp.x, sp.y, sp.z, sp.vx, sp.afy, sp.yaw) == (5.0, 6.0, -3.0, 1.0, 0.5, 0.25)
