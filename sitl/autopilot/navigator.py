@@ -186,7 +186,7 @@ class Mission:
     def __init__(self, items: tuple[MissionItem, ...], seq: int, home: Home) -> None:
         self.items, self.seq, self.home = items, seq, home
         self.leg: Any = None
-        self.leg_since = 0.0
+        self.arrived_at: float | None = None  # when the vehicle came within the radius
         self.reached: list[int] = []  # seqs reached since last polled
         self.wants_rtl = False
 
@@ -212,7 +212,6 @@ class Mission:
     def _fly(self, item: MissionItem, i: NavInput, dt: float) -> NavOutput | None:
         target = item_position(item, self.home, i.position)
         if self.leg is None:
-            self.leg_since = i.now
             if item.command == mavlink.MAV_CMD_NAV_TAKEOFF or i.landed:
                 alt = max(-target[2], i.params.MIS_TAKEOFF_ALT)
                 self.leg = Takeoff(i.position, i.yaw, alt)
@@ -232,11 +231,18 @@ class Mission:
         p = i.position
         horiz = math.hypot(p[0] - target[0], p[1] - target[1])
         yaw = item.param4 if math.isfinite(item.param4) and item.param4 != 0.0 else i.yaw
-        if horiz < i.params.NAV_ACC_RAD and abs(p[2] - target[2]) < 0.8:
-            hold_s = item.param1 if item.command == mavlink.MAV_CMD_NAV_LOITER_TIME else 0.0
+        # PX4: the item's acceptance radius (param2) if set, else NAV_ACC_RAD; param1 is the
+        # hold time of waypoints and loiter-time items.
+        radius = i.params.NAV_ACC_RAD
+        if item.command == mavlink.MAV_CMD_NAV_WAYPOINT and math.isfinite(item.param2):
+            radius = item.param2 if item.param2 > 0.0 else radius
+        if horiz < radius and abs(p[2] - target[2]) < 0.8:
+            hold_s = item.param1 if math.isfinite(item.param1) and item.param1 > 0 else 0.0
             if item.command == mavlink.MAV_CMD_NAV_LOITER_UNLIM:
                 return NavOutput(_hold(target, yaw))
-            if i.now - self.leg_since >= hold_s:
+            if self.arrived_at is None:
+                self.arrived_at = i.now
+            if i.now - self.arrived_at >= hold_s:
                 self._advance(i)
                 return None
         return NavOutput(_hold(target, yaw))
@@ -245,7 +251,7 @@ class Mission:
         self.reached.append(self.seq)
         self.seq += 1
         self.leg = None
-        self.leg_since = i.now
+        self.arrived_at = None
 
 
 _NAV_COMMANDS = frozenset(

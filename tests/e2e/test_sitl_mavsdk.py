@@ -10,6 +10,7 @@ from typing import Any
 import pytest
 from mavsdk import ComponentType, Configuration, Mavsdk, log_subscribe
 from mavsdk.plugins.action import Action
+from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan
 from mavsdk.plugins.offboard import Offboard, PositionNedYaw, VelocityNedYaw
 from mavsdk.plugins.param import Param
 from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry
@@ -31,6 +32,7 @@ def wait_for(cond: Callable[[], bool], sim_seconds: float, poll: float = 0.05) -
 
 class Drone:
     def __init__(self, system: Any) -> None:
+        self.system = system
         self.telemetry = Telemetry(system)
         self.action = Action(system)
         self.offboard = Offboard(system)
@@ -119,3 +121,53 @@ def test_param_set_changes_behaviour(drone: Drone) -> None:
     drone.offboard.stop()
     drone.action.land()
     assert wait_for(lambda: not t.armed(), 15.0)
+
+
+def test_mission_upload_download_fly_then_rtl(drone: Drone) -> None:
+    """MAVSDK's Mission plugin round-trips a plan, AUTO.MISSION flies it, RTL brings it home."""
+    t = drone.telemetry
+    mission = Mission(drone.system)
+    drone.param.set_param_float("RTL_RETURN_ALT", 4.0)
+    drone.param.set_param_float("RTL_DESCEND_ALT", 4.0)
+    home = t.home()
+
+    def north(m: float) -> float:
+        return home.latitude_deg + m / 111_195.0
+
+    def east(m: float) -> float:
+        return home.longitude_deg + m / (111_195.0 * math.cos(math.radians(home.latitude_deg)))
+
+    items = [
+        MissionItem(
+            latitude_deg=north(4.0),
+            longitude_deg=east(0.0),
+            relative_altitude_m=3.0,
+            speed_m_s=3.0,
+            is_fly_through=False,
+            acceptance_radius_m=0.3,
+        ),
+        MissionItem(
+            latitude_deg=north(4.0),
+            longitude_deg=east(3.0),
+            relative_altitude_m=4.0,
+            is_fly_through=False,
+            acceptance_radius_m=0.3,
+        ),
+    ]
+    mission.upload_mission(MissionPlan(items))
+    back = mission.download_mission().mission_items
+    assert len(back) == 2 and back[1].longitude_deg == pytest.approx(items[1].longitude_deg)
+
+    assert wait_for(t.health_all_ok, 2.0)
+    drone.action.arm()
+    mission.start_mission()
+    assert wait_for(lambda: drone.mode() == FlightMode.MISSION, 2.0)
+    assert wait_for(mission.is_mission_finished, 20.0)
+    p = drone.ned().position
+    assert math.dist((p.north_m, p.east_m, p.down_m), (4.0, 3.0, -4.0)) < 0.5
+
+    drone.action.return_to_launch()
+    assert wait_for(lambda: drone.mode() == FlightMode.RETURN_TO_LAUNCH, 2.0)
+    assert wait_for(lambda: not t.armed(), 25.0)
+    p = drone.ned().position
+    assert math.hypot(p.north_m, p.east_m) < 0.5
