@@ -1,8 +1,19 @@
 """The channels of a swerve flight log, and the sink interface that writes them.
 
-A channel is named as DESIGN.md says: each Zenoh key is a channel of the same name with its
-JSON Schema, `/mavlink` carries raw MAVLink 2 frames, `/scenario` the scenario as run. The
-same specs feed the MCAP file and the live Foxglove server, so both show the same thing.
+Layout of a flight log (one MCAP file per flight, zstd chunks, summary index at the end):
+
+- `swerve/<v>/<key>` for every Zenoh key of DESIGN.md (perception/scan, perception/detections,
+  sim/truth, fmu/out/vehicle_odometry, fmu/out/vehicle_status, fmu/in/trajectory_setpoint,
+  fmu/in/vehicle_command, autonomy/plan): JSON with the JSON Schema of `bridge.schemas`.
+- `/mavlink`: raw MAVLink 2 frames, both directions, one frame per message; channel metadata
+  names the dialect. `/scenario`: the scenario as run (JSON).
+- `/viz/map`, `/viz/obstacles`, `/viz/vehicle`, `/viz/sensor`, `/viz/plan`
+  (foxglove.SceneUpdate), `/tf` (foxglove.FrameTransform), `/viz/vehicle_pose`
+  (foxglove.PoseInFrame): protobuf, schemas from foxglove-sdk, for Foxglove's 3D panel.
+- Metadata `swerve` (swerve_version, format_version, vehicle, command_line, seed, planner,
+  gaze), `swerve.result` (what the flying process concluded), `swerve.recorder` (messages,
+  bytes, drops per channel).
+- Log time = simulation time (ns); publish time = wall clock (ns).
 """
 
 from __future__ import annotations
