@@ -3,12 +3,14 @@
 The trial window runs from the switch to OFFBOARD (or the first truth sample, if the log
 has no modes) to the trial's first event: success (the vehicle within `goal_tolerance` of
 the goal), a static or dynamic collision (recorded contacts, and contacts recomputed from
-the truth), deadlock (the planner said so) or timeout (`run.timeout` s in the window).
+the truth), deadlock (a plan says so, or `deadlock_replans` failed replans in a row at rest,
+the paper's rule) or timeout (`run.timeout` s in the window).
+
 Path length and clearance are taken over that window (closed by the first truth sample at
-or after the event), from `sim/truth`; the setpoint
-stream, tracking error and field-of-view shares over the whole flight after the switch to
-OFFBOARD, and the time in each mode over the whole log. Field names follow the result
-columns of `swerve run` (`outcome`, `time_s`, `path_length_m`, `min_clearance_m`).
+or after the event), from `sim/truth`; the setpoint stream, tracking error and
+field-of-view shares over the whole flight after the switch to OFFBOARD, and the time in
+each mode over the whole log. Field names follow the result columns of `swerve run`
+(`outcome`, `time_s`, `path_length_m`, `min_clearance_m`).
 """
 
 from __future__ import annotations
@@ -147,15 +149,35 @@ def first_events(log: FlightLog, start: float) -> list[tuple[float, str]]:
             times.append(float(log.t[np.argmax(touching)]))
         if times:
             events.append((min(times), f"{kind}_collision"))
-    deadlocks = [
-        t for t, s in zip(log.plan_t.tolist(), log.plan_status, strict=True) if s == "deadlock"
-    ]
-    if deadlocks:
-        events.append((min(deadlocks), "deadlock"))
+    deadlock = deadlock_time(log, start)
+    if deadlock is not None:
+        events.append((deadlock, "deadlock"))
     timeout = start + log.scenario.run.timeout
     if log.t[-1] >= timeout:
         events.append((timeout, "timeout"))
     return sorted(events)
+
+
+def deadlock_time(log: FlightLog, start: float) -> float | None:
+    """When the planner gave up: a plan that says `deadlock`, or the paper's rule recomputed
+    from the plans (`deadlock_replans` failed replans in a row with the vehicle at rest)."""
+    if "deadlock" not in log.plan_status and "no_solution" not in log.plan_status:
+        return None
+    from autonomy.planners.base import PlannerLimits  # scipy-heavy: only when needed
+
+    limits = PlannerLimits()
+    failed = 0
+    speed = np.linalg.norm(log.velocity, axis=1)
+    for t, status in zip(log.plan_t.tolist(), log.plan_status, strict=True):
+        if t < start - 1e-9:
+            continue
+        if status == "deadlock":
+            return float(t)
+        at_rest = float(np.interp(t, log.t, speed)) < limits.rest_speed
+        failed = failed + 1 if status == "no_solution" and at_rest else 0
+        if failed >= limits.deadlock_replans:
+            return float(t)
+    return None
 
 
 def time_in_modes(log: FlightLog, end: float) -> dict[str, float]:

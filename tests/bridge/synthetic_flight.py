@@ -64,6 +64,7 @@ class FlightScript:
     gap: tuple[float, float] | None = None
     duration: float | None = None
     deadlock_at: float | None = None  # the planner gives up (and the vehicle stops) from then
+    stall_at: float | None = None  # no plan found (and the vehicle stops) from then
 
 
 @dataclass
@@ -114,7 +115,9 @@ def fly(
             emit(VEHICLE_COMMAND, VehicleCommand(timestamp=t_us, command=176, param1=1, param2=6))
         flying = nav == NAVIGATION_STATE_OFFBOARD
         stuck = script.deadlock_at is not None and t >= script.deadlock_at - 1e-9
-        velocity = heading * script.speed if flying and not stuck else np.zeros(2)
+        stalled = script.stall_at is not None and t >= script.stall_at - 1e-9
+        moving = flying and not stuck and not stalled
+        velocity = heading * script.speed if moving else np.zeros(2)
         if k % sensor_every == 0:
             pose = Pose(t, xy[0] - start[0], xy[1] - start[1], yaw, *velocity, 0.0, altitude)
             events = contacts.update(world, (float(xy[0]), float(xy[1])), t)
@@ -144,6 +147,8 @@ def fly(
                     stamp=t,
                     status="deadlock"
                     if stuck
+                    else "no_solution"
+                    if stalled
                     else "goal_reached"
                     if nav == NAVIGATION_STATE_AUTO_LOITER
                     else "ok",

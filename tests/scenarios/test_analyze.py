@@ -127,6 +127,7 @@ def test_modes_and_setpoints_from_raw_mavlink_alone(
         ),
         ({"run": {"timeout": 3.0}}, FlightScript(duration=5.0), "timeout"),
         ({}, FlightScript(deadlock_at=4.0, duration=8.0), "deadlock"),
+        ({}, FlightScript(stall_at=3.0, duration=8.0), "deadlock"),
     ],
 )
 def test_outcomes(tmp_path: Path, overrides: dict, script: FlightScript, expected: str) -> None:
@@ -140,8 +141,11 @@ def test_outcomes(tmp_path: Path, overrides: dict, script: FlightScript, expecte
         assert report.min_clearance_m < 0.0 or expected == "static_collision"
     if expected == "timeout":
         assert report.outcome_time_s == pytest.approx(1.0 + 3.0)
-    if expected == "deadlock":
+    if expected == "deadlock" and script.deadlock_at is not None:
         assert report.outcome_time_s == pytest.approx(4.0)
+    if expected == "deadlock" and script.stall_at is not None:
+        # the 10th failed replan at rest, one plan per 0.1 s from 3.0 s
+        assert report.outcome_time_s == pytest.approx(3.9)
 
 
 def test_cli_json_and_plot(success: tuple[Path, FlightTruth], tmp_path: Path, capsys) -> None:
