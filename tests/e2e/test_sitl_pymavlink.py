@@ -134,16 +134,19 @@ def test_offboard_loss_failsafe_timeline(sitl: SitlProcess) -> None:
     m.set_mode("OFFBOARD")
     assert wait_mode(m, "OFFBOARD", 2.0)
     _stream_setpoints(m, 0.5)
-    m.recv_match(type="ATTITUDE", blocking=True, timeout=1.0)
-    last_sp = m.messages["ATTITUDE"].time_boot_ms  # the sim time of our last setpoint
+    while m.recv_match(blocking=False) is not None:  # the freshest telemetry, not a backlog
+        pass
+    last_sp = m.messages["ATTITUDE"].time_boot_ms  # ~ the sim time of our last setpoint
     text = recv(m, "STATUSTEXT", 5.0, lambda s: s.text.startswith("Failsafe activated"))
     assert text is not None
     failsafe_at = m.messages["ATTITUDE"].time_boot_ms
-    # COM_OF_LOSS_T = 1 s of simulation time, plus at most a control period and a stream period.
-    assert 1000 - 30 <= failsafe_at - last_sp <= 1000 + 100 + 30
+    # COM_OF_LOSS_T = 1 s of simulation time, plus at most a control period, a stream period
+    # and the loopback delay (x SPEED); the exact bound is checked in process.
+    assert 1000 - 30 <= failsafe_at - last_sp <= 1000 + 100 + 60
     assert wait_mode(m, "LAND", 1.0)
     # Emergency descent at MPC_LAND_SPEED, then landing and auto-disarm.
-    lpn = recv(m, "LOCAL_POSITION_NED", 2.0, lambda p: p.vz > 0.5)
+    start = m.messages["ATTITUDE"].time_boot_ms
+    lpn = recv(m, "LOCAL_POSITION_NED", 3.0, lambda p: p.time_boot_ms > start + 1500)
     assert lpn is not None and lpn.vz == pytest.approx(0.7, abs=0.1)
     disarmed = recv(
         m, "HEARTBEAT", 15.0 / SPEED + 2, lambda h: not h.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
