@@ -89,18 +89,21 @@ class MavlinkLink(VehicleLink):
         """
         deadline = time.monotonic() + timeout
         answered = -1
-        while (heartbeat := self._heartbeat_msg) is None or not self._sys_status_seen:
+        while self._heartbeat_msg is None or not self._sys_status_seen:
             if time.monotonic() > deadline:
-                if heartbeat is None:
+                if self._heartbeat_msg is None:
                     raise SwerveError(
                         f"--connect: {self.url}: no autopilot heartbeat within {timeout:g} s"
                     )
                 raise SwerveError(f"--connect: {self.url}: no SYS_STATUS within {timeout:g} s")
             self.poll(0.05)
+            if self._heartbeat_msg is not None and self._sys_status_seen:
+                break  # the instant that brought them is the first tick's, not ours
             state = self._state
             if state is not None and state.time_ms != answered:
                 answered = state.time_ms
                 self.send_setpoint(Setpoint(answered, velocity=(0.0, 0.0, 0.0)))
+        heartbeat = self._heartbeat_msg
         self._target = (heartbeat.get_srcSystem(), heartbeat.get_srcComponent())
         return AutopilotInfo(
             system_id=self._target[0],

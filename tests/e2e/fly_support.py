@@ -84,8 +84,8 @@ class Truth:
     def add(self, message: SimTruth) -> None:
         self.messages.append(message)
 
-    def trace(self) -> list[tuple[float, float, float]]:
-        return [(m.stamp, *m.vehicle.position) for m in self.messages]
+    def trace_by_stamp(self) -> list[tuple[float, tuple[float, float]]]:
+        return [(m.stamp, m.vehicle.position) for m in self.messages]
 
 
 def write_scenario(tmp: Path, scenario: Scenario) -> Path:
