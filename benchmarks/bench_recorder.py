@@ -52,6 +52,26 @@ def throughput(directory: Path) -> None:
         f"{size / 1e6:.1f} MB zstd file), dropped {stats.dropped_total}"
     )
     print(f"recorder: producer cost per message   {summary_us(calls)}")
+    print(
+        f"baseline: mcap Writer alone, same messages: {_mcap_alone(directory, payload):,.0f} msg/s"
+    )
+
+
+def _mcap_alone(directory: Path, payload: bytes) -> float:
+    """The mcap package's own rate on this machine now, for scale (it varies with load)."""
+    from mcap.writer import CompressionType, Writer
+
+    with open(directory / "baseline.mcap", "wb") as f:
+        writer = Writer(f, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
+        writer.start()
+        channel = writer.register_channel(
+            "/a", "json", writer.register_schema("s", "jsonschema", b"{}")
+        )
+        start = time.perf_counter()
+        for i in range(MESSAGES):
+            writer.add_message(channel, i * 1000, payload, i)
+        writer.finish()
+        return MESSAGES / (time.perf_counter() - start)
 
 
 def flight_log(directory: Path) -> Path:

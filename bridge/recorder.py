@@ -160,6 +160,12 @@ class McapSink:
 
 
 _BATCH = 2000  # queue items between flush-deadline checks
+
+
+def _scenario_spec(_topic: str) -> ChannelSpec:
+    return scenario_channel()
+
+
 # Queue items: (kind, key, payload, log_time_ns or None, publish_time_ns)
 _ZENOH, _MAVLINK, _MESSAGE, _SCENARIO, _METADATA = range(5)
 
@@ -191,6 +197,7 @@ class Recorder:
         self._flush_interval = flush_interval
         self._dialect = mavlink_dialect
         self._channels: dict[str, list[int | None]] = {}
+        self._suffixes: dict[str, str] = {}
         self._dropped: collections.Counter[str] = collections.Counter()
         self._messages = 0
         self._bytes = 0
@@ -283,44 +290,44 @@ class Recorder:
 
     # -- writer thread -----------------------------------------------------------------
 
-    def _channel(self, spec_for: Callable[[], ChannelSpec], topic: str) -> list[int | None]:
-        ids = self._channels.get(topic)
-        if ids is None:
-            spec = spec_for()
-            ids = self._channels[topic] = [sink.add_channel(spec) for sink in self._sinks]
-        return ids
-
     def _write(
-        self, topic: str, spec_for: Callable[[], ChannelSpec], data: bytes, t: int, wall: int
+        self, topic: str, spec_for: Callable[[str], ChannelSpec], data: bytes, t: int, wall: int
     ) -> None:
-        for sink, channel in zip(self._sinks, self._channel(spec_for, topic), strict=True):
+        ids = self._channels.get(topic)
+        if ids is None:  # first message on this topic: declare it on every sink
+            spec = spec_for(topic)
+            ids = self._channels[topic] = [sink.add_channel(spec) for sink in self._sinks]
+        for sink, channel in zip(self._sinks, ids, strict=True):
             if channel is not None:
                 sink.write(channel, data, t, wall)
         self._messages += 1
         self._bytes += len(data)
 
+    def _mavlink_spec(self, _topic: str) -> ChannelSpec:
+        return mavlink_channel(self._dialect)
+
     def _handle(self, kind: int, key: str, payload: Any, log_time: int | None, wall: int) -> None:
-        if kind == _METADATA:
-            for sink in self._sinks:
-                sink.write_metadata(key, payload)
-            return
-        if kind == _SCENARIO:
+        if kind in (_ZENOH, _MESSAGE):  # the hot path
+            data = payload if kind == _ZENOH else payload.to_json()
+            t = log_time if log_time is not None else self._payload_stamp(data)
+            self._last_log_time = t
+            self._write(key, zenoh_channel, data, t, wall)
+            if self._deriver is not None:
+                suffix = self._suffixes.get(key)
+                if suffix is None:
+                    suffix = self._suffixes[key] = split_key(key)[1]
+                self._write_visuals(self._deriver.on_message(suffix, data, t), t, wall)
+        elif kind == _MAVLINK:
+            self._write(key, self._mavlink_spec, payload, log_time or 0, wall)
+        elif kind == _SCENARIO:
             data = json.dumps(payload, separators=(",", ":")).encode()
             t = log_time or 0
-            self._write(key, scenario_channel, data, t, wall)
+            self._write(key, _scenario_spec, data, t, wall)
             if self._deriver is not None:
                 self._write_visuals(self._deriver.on_scenario(payload, t), t, wall)
-            return
-        if kind == _MAVLINK:
-            self._write(key, lambda: mavlink_channel(self._dialect), payload, log_time or 0, wall)
-            return
-        data = payload.to_json() if kind == _MESSAGE else payload
-        t = log_time if log_time is not None else self._payload_stamp(data)
-        self._last_log_time = t
-        self._write(key, lambda: zenoh_channel(key), data, t, wall)
-        if self._deriver is not None:
-            _vehicle, suffix = split_key(key)
-            self._write_visuals(self._deriver.on_message(suffix, data, t), t, wall)
+        else:  # _METADATA
+            for sink in self._sinks:
+                sink.write_metadata(key, payload)
 
     def _payload_stamp(self, data: bytes) -> int:
         try:
@@ -333,15 +340,15 @@ class Recorder:
 
     def _write_visuals(self, visuals: list[tuple[str, bytes]], t: int, wall: int) -> None:
         for topic, data in visuals:
-            self._write(topic, lambda topic=topic: visual_channel(topic), data, t, wall)
+            self._write(topic, visual_channel, data, t, wall)
 
     def _declare_design_channels(self) -> None:
         """Every DESIGN.md channel exists from the start, even if nothing is ever sent on it."""
-        for suffix in TOPICS:
-            key = f"swerve/{self.info.vehicle}/{suffix}"
-            self._channel(lambda key=key: zenoh_channel(key), key)
-        self._channel(lambda: mavlink_channel(self._dialect), MAVLINK_TOPIC)
-        self._channel(scenario_channel, SCENARIO_TOPIC)
+        declare = [(f"swerve/{self.info.vehicle}/{suffix}", zenoh_channel) for suffix in TOPICS]
+        declare += [(MAVLINK_TOPIC, self._mavlink_spec), (SCENARIO_TOPIC, _scenario_spec)]
+        for topic, spec_for in declare:
+            spec = spec_for(topic)
+            self._channels[topic] = [sink.add_channel(spec) for sink in self._sinks]
 
     def _run(self) -> None:
         next_flush = time.monotonic() + self._flush_interval
