@@ -278,3 +278,17 @@ def test_reads_logs_of_format_1(success: tuple[Path, FlightTruth], tmp_path: Pat
     assert then.outcome == now.outcome and then.path_length_m == now.path_length_m
     assert then.min_clearance_m == now.min_clearance_m
     assert then.planner_cycle_ms == now.planner_cycle_ms
+
+
+def test_truth_only_log(tmp_path: Path) -> None:
+    """A simulator-side recording (no autonomy, no MAVLink): scored from truth alone."""
+    path = tmp_path / "truth_only.mcap"
+    sc = scenario()
+    with Recorder.to_file(path, RecordingInfo()) as recorder:
+        recorder.record_scenario(scenario_to_dict(sc))
+        fly(sc, lambda s, m: s == "sim/truth" and recorder.record(s, m), None, FlightScript())
+    report = analyze_file(path)
+    assert report.outcome == "success"
+    assert report.time_in_mode_s == {} and report.setpoints.count == 0
+    assert report.tracking_error_m is None and report.planner_cycle_ms is None
+    assert report.time_s == pytest.approx(report.outcome_time_s)  # window from the first sample
