@@ -133,16 +133,18 @@ def test_offboard_loss_failsafe_timeline(sitl: SitlProcess) -> None:
     _stream_setpoints(m, 0.3)
     m.set_mode("OFFBOARD")
     assert wait_mode(m, "OFFBOARD", 2.0)
-    _stream_setpoints(m, 0.5)
-    while m.recv_match(blocking=False) is not None:  # the freshest telemetry, not a backlog
+    # The SITL got our last setpoint at a simulation time between the newest stamp we had
+    # seen when sending it and the newest one after the queue is drained.
+    lo = _stream_setpoints(m, 0.5)
+    while m.recv_match(blocking=False) is not None:
         pass
-    last_sp = m.messages["ATTITUDE"].time_boot_ms  # ~ the sim time of our last setpoint
+    hi = m.messages["ATTITUDE"].time_boot_ms
     text = recv(m, "STATUSTEXT", 5.0, lambda s: s.text.startswith("Failsafe activated"))
     assert text is not None
     failsafe_at = m.messages["ATTITUDE"].time_boot_ms
-    # COM_OF_LOSS_T = 1 s of simulation time, plus at most a control period, a stream period
-    # and the loopback delay (x SPEED); the exact bound is checked in process.
-    assert 1000 - 30 <= failsafe_at - last_sp <= 1000 + 100 + 60
+    # COM_OF_LOSS_T = 1 s of simulation time, plus at most a control period and a stream
+    # period (the exact bound is checked in process).
+    assert failsafe_at - lo >= 1000 - 30 and failsafe_at - hi <= 1000 + 100 + 60
     assert wait_mode(m, "LAND", 1.0)
     # Emergency descent at MPC_LAND_SPEED, then landing and auto-disarm.
     start = m.messages["ATTITUDE"].time_boot_ms
