@@ -36,7 +36,12 @@ def recover(source: str | Path, target: str | Path) -> Recovery:
         stream = open(source, "rb")  # noqa: SIM115 (closed below)
     except OSError as exc:
         raise SwerveError(f"{source}: cannot read: {exc.strerror}") from None
-    with stream, open(target, "wb") as out:
+    try:
+        out = open(target, "wb")  # noqa: SIM115 (closed below)
+    except OSError as exc:
+        stream.close()
+        raise SwerveError(f"{target}: cannot write the recovered log: {exc.strerror}") from None
+    with stream, out:
         writer = Writer(out, compression=CompressionType.ZSTD)
         writer.start(library="swerve recover")
         schema_ids: dict[int, int] = {}

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from bridge.errors import SwerveError
 from scenarios.analyze import FlightReport, clearance_series
 from scenarios.flight_log import FlightLog
 
@@ -85,8 +86,12 @@ def plot_flight(log: FlightLog, report: FlightReport, out: str | Path) -> Path:
         panel.grid(alpha=0.3)
     panel.set_xlabel("simulation time (s)")
     fig.subplots_adjust(left=0.05, right=0.97, top=0.94, bottom=0.08)
-    fig.savefig(out, dpi=_DPI)
-    plt.close(fig)
+    try:
+        fig.savefig(out, dpi=_DPI)
+    except OSError as exc:
+        raise SwerveError(f"{out}: cannot write the plot: {exc.strerror}") from None
+    finally:
+        plt.close(fig)
     return out
 
 
@@ -144,6 +149,10 @@ def animate_flight(log: FlightLog, out: str | Path, fps: int = 10, max_frames: i
         return path, obstacles, vehicle, title
 
     animation = FuncAnimation(fig, draw, frames=frames.tolist(), blit=False)
-    animation.save(out, writer=PillowWriter(fps=fps))
-    plt.close(fig)
+    try:
+        animation.save(out, writer=PillowWriter(fps=fps))
+    except OSError as exc:
+        raise SwerveError(f"{out}: cannot write the animation: {exc.strerror}") from None
+    finally:
+        plt.close(fig)
     return out

@@ -213,6 +213,9 @@ def test_recover_of_complete_file_keeps_everything(recorded: tuple, tmp_path: Pa
 def test_unwritable_path_is_one_line_error(tmp_path: Path) -> None:
     with pytest.raises(SwerveError, match="cannot write flight log"):
         Recorder.to_file(tmp_path / "missing" / "x.mcap")
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"hello, not mcap at all")
+    with pytest.raises(SwerveError, match="cannot write the recovered log"):
+        recover(junk, tmp_path / "missing" / "out.mcap")
     with pytest.raises(SwerveError, match="not an MCAP file"):
-        (tmp_path / "junk.mcap").write_bytes(b"hello, not mcap at all")
-        recover(tmp_path / "junk.mcap", tmp_path / "out.mcap")
+        recover(junk, tmp_path / "out.mcap")

@@ -177,6 +177,10 @@ def test_bad_inputs_are_one_line_errors(
     text.write_text("just text")
     _one_line_error(capsys, ["analyze", str(text)], str(text), "not an MCAP file")
     _one_line_error(capsys, ["analyze", str(tmp_path / "none.mcap")], "cannot read")
+    nowhere = str(tmp_path / "missing" / "x.png")
+    _one_line_error(
+        capsys, ["analyze", str(success[0]), "--plot", nowhere], "cannot write the plot"
+    )
     data = success[0].read_bytes()
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: len(data) // 2])
