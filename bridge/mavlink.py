@@ -150,3 +150,18 @@ def wait_heartbeat(conn, url: str, timeout: float, autopilot_only: bool = True):
             continue
         return msg
     raise SwerveError(f"--connect: {url}: no autopilot heartbeat within {timeout:g} s")
+
+
+def body_to_ned(
+    q: tuple[float, float, float, float], v: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """Rotate `v` from body FRD to NED by the unit quaternion `q` = (w, x, y, z).
+
+    PX4's ODOMETRY gives velocity in the child frame (body FRD); consumers want NED.
+    """
+    w, x, y, z = q
+    vx, vy, vz = v
+    # v' = v + 2 w (u x v) + 2 u x (u x v), with u = (x, y, z)
+    cx, cy, cz = y * vz - z * vy, z * vx - x * vz, x * vy - y * vx
+    dx, dy, dz = y * cz - z * cy, z * cx - x * cz, x * cy - y * cx
+    return (vx + 2 * (w * cx + dx), vy + 2 * (w * cy + dy), vz + 2 * (w * cz + dz))

@@ -3,8 +3,8 @@
 For every PX4 autopilot (compid 1) heard on a MAVLink link, namespace `swerve/v<sysid-1>`
 (PX4 instance I has sysid 1+I):
 
-- LOCAL_POSITION_NED + ATTITUDE_QUATERNION / ATTITUDE -> `fmu/out/vehicle_odometry`
-  (timestamp = time_boot_ms in us, so lockstep stamps survive the trip),
+- ODOMETRY (or LOCAL_POSITION_NED + ATTITUDE) -> `fmu/out/vehicle_odometry` (timestamp =
+  the autopilot's boot time in us, so lockstep stamps survive the trip),
 - HEARTBEAT + EXTENDED_SYS_STATE -> `fmu/out/vehicle_status` (on each heartbeat and change),
 - `fmu/in/trajectory_setpoint` -> SET_POSITION_TARGET_LOCAL_NED (time_boot_ms =
   timestamp / 1000, NaN fields ignored by type mask),
@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from bridge.mavlink import GCS_COMPONENT_ID, GCS_SYSTEM_ID, open_connection
+from bridge.mavlink import GCS_COMPONENT_ID, GCS_SYSTEM_ID, body_to_ned, open_connection
 from bridge.schemas import fmu
 from bridge.schemas.registry import TRAJECTORY_SETPOINT, VEHICLE_ODOMETRY, VEHICLE_STATUS
 from bridge.zenoh import TypedPublisher, TypedSubscriber, declare_command_queryable
@@ -104,6 +104,7 @@ class VehicleBridge:
         )
         self._heartbeat: Any = None
         self._last_odometry: fmu.VehicleOdometry | None = None
+        self._odometry_seen = False
         self._last_put = 0.0
         self._in_air_since = 0
         self._last_us = 0
@@ -113,20 +114,24 @@ class VehicleBridge:
     # MAVLink -> Zenoh (called from the receive loop) ----------------------------------------
     def handle(self, msg: Any) -> None:
         kind = msg.get_type()
-        if kind == "LOCAL_POSITION_NED":
-            self._last_us = msg.time_boot_ms * 1000
-            q, rates = self._attitude
-            self._last_odometry = fmu.VehicleOdometry(
-                timestamp=self._last_us,
-                timestamp_sample=self._last_us,
-                position=(msg.x, msg.y, msg.z),
-                q=q,  # type: ignore[arg-type]
-                velocity=(msg.vx, msg.vy, msg.vz),
-                angular_velocity=rates,
+        if kind == "ODOMETRY" and msg.frame_id == MAV_FRAME_LOCAL_NED:
+            self._odometry_seen = True  # one instant: preferred to LPN + ATTITUDE
+            q = tuple(msg.q)
+            velocity = (msg.vx, msg.vy, msg.vz)
+            if msg.child_frame_id != MAV_FRAME_LOCAL_NED:
+                velocity = body_to_ned(q, velocity)  # type: ignore[arg-type]
+            self._put_odometry(
+                msg.time_usec,
+                (msg.x, msg.y, msg.z),
+                q,
+                velocity,
+                (msg.rollspeed, msg.pitchspeed, msg.yawspeed),
             )
-            self._odometry.put(self._last_odometry)
-            self._last_put = time.monotonic()
-            self.link.stats.telemetry += 1
+        elif kind == "LOCAL_POSITION_NED" and not self._odometry_seen:
+            q, rates = self._attitude
+            self._put_odometry(
+                msg.time_boot_ms * 1000, (msg.x, msg.y, msg.z), q, (msg.vx, msg.vy, msg.vz), rates
+            )
         elif kind == "ATTITUDE_QUATERNION":
             self._attitude = ((msg.q1, msg.q2, msg.q3, msg.q4), self._attitude[1])
         elif kind == "ATTITUDE":
@@ -146,6 +151,20 @@ class VehicleBridge:
             if waiting is not None:
                 waiting[1].append(msg)
                 waiting[0].set()
+
+    def _put_odometry(self, time_us: int, position, q, velocity, rates) -> None:
+        self._last_us = int(time_us)
+        self._last_odometry = fmu.VehicleOdometry(
+            timestamp=self._last_us,
+            timestamp_sample=self._last_us,
+            position=tuple(position),  # type: ignore[arg-type]
+            q=tuple(q),  # type: ignore[arg-type]
+            velocity=tuple(velocity),  # type: ignore[arg-type]
+            angular_velocity=tuple(rates),  # type: ignore[arg-type]
+        )
+        self._odometry.put(self._last_odometry)
+        self._last_put = time.monotonic()
+        self.link.stats.telemetry += 1
 
     def republish(self, quiet: float) -> None:
         """Repeat the latest odometry and status after `quiet` wall seconds without news.

@@ -24,14 +24,13 @@ from autonomy.link.base import (
     LinkCounters,
     LinkError,
     Setpoint,
-    Vec3,
     VehicleLink,
     VehicleState,
     VehicleStatus,
     px4_mode_name,
 )
 from bridge.errors import SwerveError
-from bridge.mavlink import open_connection
+from bridge.mavlink import body_to_ned, open_connection
 
 MAV_AUTOPILOT_PX4 = 12
 MAV_TYPE_GCS = 6
@@ -208,7 +207,7 @@ class MavlinkLink(VehicleLink):
         w, x, y, z = msg.q
         velocity = (msg.vx, msg.vy, msg.vz)
         if msg.child_frame_id != MAV_FRAME_LOCAL_NED:  # body FRD, as PX4 sends it
-            velocity = _rotate((w, x, y, z), velocity)
+            velocity = body_to_ned((w, x, y, z), velocity)
         self._state = VehicleState(
             time=msg.time_usec / 1e6,
             position=(msg.x, msg.y, msg.z),
@@ -314,16 +313,6 @@ class MavlinkLink(VehicleLink):
             interval = -1.0 if hz <= 0 else 1e6 / hz
             with contextlib.suppress(LinkError):  # an autopilot without the stream: fine
                 self.command(511, (float(message_id), interval), timeout=1.0)
-
-
-def _rotate(q: tuple[float, float, float, float], v: tuple[float, float, float]) -> Vec3:
-    """Rotate `v` from body FRD to NED by the unit quaternion `q` = (w, x, y, z)."""
-    w, x, y, z = q
-    vx, vy, vz = v
-    # v' = v + 2 w (u x v) + 2 u x (u x v), with u = (x, y, z)
-    cx, cy, cz = y * vz - z * vy, z * vx - x * vz, x * vy - y * vx
-    dx, dy, dz = y * cz - z * cy, z * cx - x * cz, x * cy - y * cx
-    return (vx + 2 * (w * cx + dx), vy + 2 * (w * cy + dy), vz + 2 * (w * cz + dz))
 
 
 def _type_mask(setpoint: Setpoint) -> int:
