@@ -5,6 +5,10 @@ hand-copied. Frames: `world` is Foxglove's z-up root (ENU); `map` is the swerve 
 PX4 would have it (x north, y east, z down, origin at the map corner), a fixed rotation of
 `world`; `base_link` is the vehicle (FRD). Obstacles are drawn as cylinders from the ground
 to twice the flight altitude, so the top-down view matches the 2D world.
+
+Live: `--foxglove [PORT]` serves the recorder's channels; in the Foxglove app choose "Open
+connection", "Foxglove WebSocket", `ws://127.0.0.1:8765`. A recorded `flight.mcap` opens
+directly; set the 3D panel's display frame to `world`.
 """
 
 from __future__ import annotations
