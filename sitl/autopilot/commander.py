@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.autopilot import modes
 from sitl.autopilot.failsafe import FailsafeAction, FailsafeEvent, FailsafeInputs, check_failsafes
 from sitl.autopilot.geo import Home
+from sitl.autopilot.landing import LandDetector, LandEvent
 from sitl.autopilot.mission import MissionStore
 from sitl.autopilot.modes import FlightMode
 from sitl.autopilot.navigator import (
@@ -35,8 +36,6 @@ from sitl.control import Setpoint
 from sitl.vehicle import VehicleState
 
 BOOT_TIME = 0.5  # s of simulation time before the estimator reports healthy
-TAKEOFF_DETECT_ALT = 0.2  # m above the ground that counts as airborne
-LANDED_DEBOUNCE = 0.3  # s on the ground before the landing is confirmed
 MAGIC_FORCE_DISARM = 21196
 
 
@@ -100,8 +99,7 @@ class Commander:
         self.texts: list[tuple[int, str]] = []  # STATUSTEXTs to send (severity, text)
         self.outbox: list[Any] = []  # other messages to send (MISSION_ITEM_REACHED, ...)
         self.now = 0.0
-        self.landed = True
-        self._ground_since: float | None = 0.0
+        self._land = LandDetector()
         self._armed_at = 0.0
         self._took_off = False
         self._disarm_timer_from: float | None = None
@@ -127,6 +125,10 @@ class Commander:
         if self.failsafe is not None:
             return _failsafe_mode(self.failsafe.action, self.user_mode)
         return self.user_mode
+
+    @property
+    def landed(self) -> bool:
+        return self._land.landed
 
     @property
     def health_ok(self) -> bool:
@@ -257,22 +259,14 @@ class Commander:
         return self.offboard.fresh(self.now, self.ap.COM_OF_LOSS_T)
 
     def _detect_landing(self, s: VehicleState) -> None:
-        airborne = not s.on_ground and -s.position[2] > TAKEOFF_DETECT_ALT
-        if self.landed and airborne and self.armed:
-            self.landed = False
-            self._ground_since = None
+        event = self._land.update(self.now, s.on_ground, -s.position[2], self.armed)
+        if event == LandEvent.TAKEOFF:
             if not self._took_off:
                 self.say("Takeoff detected")
             self._took_off = True
-        elif not self.landed and s.on_ground:
-            if self._ground_since is None:
-                self._ground_since = self.now
-            elif self.now - self._ground_since >= LANDED_DEBOUNCE:
-                self.landed = True
-                self._disarm_timer_from = self.now
-                self.say("Landing detected")
-        elif not s.on_ground:
-            self._ground_since = None
+        elif event == LandEvent.LANDING:
+            self._disarm_timer_from = self.now
+            self.say("Landing detected")
 
     def _check_failsafes(self) -> None:
         ap = self.ap
