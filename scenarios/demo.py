@@ -8,6 +8,7 @@ timeout) with the map's survivability.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import signal
 import subprocess
@@ -223,20 +224,38 @@ def _pump(process: subprocess.Popen, lines: list[str], path: Path, say) -> None:
 def _result(
     config: DemoConfig, log: TruthLog, summary: dict[str, str], png: Path, mcap: Path | None
 ) -> DemoResult:
+    """The outcome: from the flight log as `swerve analyze` reads it when there is one (the
+    same numbers a user gets later), else from the truth watched live."""
     fly_outcome = summary.get("outcome", "error")
-    outcome = fly_outcome
-    if log.collisions:
-        outcome = f"{log.collisions[0].kind}_collision"
-    path = np.asarray(log.vehicle)
-    length = float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
     survivability = None
-    try:
+    with contextlib.suppress(ImportError):
         from scenarios.metrics.base import MapView
         from scenarios.metrics.survivability import survivability as survivability_of
 
         survivability = survivability_of(MapView(config.scenario)).survivability_s
-    except ImportError:
-        pass
+    if mcap is not None and mcap.exists():
+        with contextlib.suppress(ImportError):
+            from scenarios.analyze import analyze
+            from scenarios.analyze_plot import plot_flight as plot_log
+            from scenarios.flight_log import load_flight
+
+            flight = load_flight(mcap)
+            report = analyze(flight)
+            plot_log(flight, report, png)
+            return DemoResult(
+                outcome=report.outcome,
+                fly_outcome=fly_outcome,
+                flight_time=report.time_s,
+                path_length=report.path_length_m,
+                collisions=report.collisions,
+                min_clearance=report.min_clearance_m,
+                survivability=survivability,
+                png=png,
+                mcap=mcap,
+            )
+    outcome = f"{log.collisions[0].kind}_collision" if log.collisions else fly_outcome
+    path = np.asarray(log.vehicle)
+    length = float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
     plot_flight(config.scenario, log, png, outcome)
     return DemoResult(
         outcome=outcome,
@@ -247,7 +266,7 @@ def _result(
         min_clearance=min(log.clearance) if log.clearance else math.inf,
         survivability=survivability,
         png=png,
-        mcap=mcap if mcap is not None and mcap.exists() else None,
+        mcap=None,
     )
 
 

@@ -54,4 +54,4 @@ def run_demo_command(args: argparse.Namespace) -> int:
         print(f"demo: map survivability {result.survivability:.2f} s (higher is easier)")
     written = [str(result.png)] + ([str(result.mcap)] if result.mcap else [])
     print(f"demo: wrote {', '.join(written)}")
-    return 0 if result.outcome == "success" else 1
+    return 0  # the demo ran; a collision is an outcome to show, not an error

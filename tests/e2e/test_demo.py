@@ -1,0 +1,31 @@
+"""`swerve demo`: sitl + fly as separate processes, a log, a picture, an outcome (instance 25)."""
+
+from __future__ import annotations
+
+import struct
+
+from fly_support import Process
+from mcap.reader import make_reader
+
+
+def test_demo_flies_the_built_in_scenario_and_writes_log_and_picture(tmp_path) -> None:
+    out = tmp_path / "demo"
+    demo = Process.start(
+        "demo", "--out", str(out), "--instance", "25", "--zenoh", "tcp/127.0.0.1:17525",
+        "--gcs-port", "14725", "--timeout", "120",
+    )  # fmt: skip
+    assert demo.proc.wait(150) == 0, "\n".join(demo.lines[-20:])
+    outcome = demo.wait_line("demo: outcome ")
+    assert outcome.split()[2] in ("success", "dynamic_collision", "static_collision", "timeout")
+    assert any(line.startswith("demo: map survivability") for line in demo.lines)
+    assert any("fly: OFFBOARD" in line for line in demo.lines)  # it really flew
+    png = (out / "flight.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height = struct.unpack(">II", png[16:24])
+    assert width >= 600 and height >= 400
+    with (out / "flight.mcap").open("rb") as f:
+        summary = make_reader(f).get_summary()
+    topics = {c.topic for c in summary.channels.values()}
+    assert {"swerve/v25/sim/truth", "swerve/v25/perception/scan", "/mavlink"} <= topics
+    truth = next(c.id for c in summary.channels.values() if c.topic == "swerve/v25/sim/truth")
+    assert summary.statistics.channel_message_counts[truth] > 100
