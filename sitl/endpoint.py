@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import errno
 import hashlib
+import operator
 import socket
 import struct
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,42 +37,47 @@ _MAX_DATAGRAM = 65535
 MTU = 1400  # bytes of MAVLink per outgoing datagram (PX4 batches messages the same way)
 _HEADER_V2 = struct.Struct("<BBBBBBBHB")
 _CRC = fastcrc.crc16.mcrf4xx
-_LAYOUTS: dict[type, tuple[tuple[str, int], ...]] = {}
+_LAYOUTS: dict[type, tuple[Callable[[Any], tuple], tuple[int, ...], tuple[int, ...]]] = {}
 
 
-def _layout(cls: type) -> tuple[tuple[str, int], ...]:
-    """(field, array length to expand or 0) in wire order, for one message class."""
+def _layout(cls: type) -> tuple[Callable[[Any], tuple], tuple[int, ...], tuple[int, ...]]:
+    """For one message class: a getter of its fields in wire order, the positions of numeric
+    arrays (to flatten) and of char arrays (str -> bytes)."""
     layout = _LAYOUTS.get(cls)
     if layout is None:
-        layout = tuple(
-            (name, n if n and ftype != "char" else 0)
-            for name, n, ftype in zip(
-                cls.ordered_fieldnames,  # type: ignore[attr-defined]
-                cls.array_lengths,  # type: ignore[attr-defined]
-                [cls.fieldtypes[cls.fieldnames.index(f)] for f in cls.ordered_fieldnames],  # type: ignore[attr-defined]
-                strict=True,
-            )
+        names = cls.ordered_fieldnames  # type: ignore[attr-defined]
+        types = [cls.fieldtypes[cls.fieldnames.index(f)] for f in names]  # type: ignore[attr-defined]
+        lengths = cls.array_lengths  # type: ignore[attr-defined]
+        getter = operator.attrgetter(*names)
+        arrays = tuple(
+            i for i, (n, t) in enumerate(zip(lengths, types, strict=True)) if n and t != "char"
         )
+        chars = tuple(i for i, t in enumerate(types) if t == "char")
+        layout = (getter if len(names) > 1 else (lambda m, g=getter: (g(m),)), arrays, chars)
         _LAYOUTS[cls] = layout
     return layout
 
 
 def pack_v2(msg: Any, seq: int, system_id: int, component_id: int) -> bytes:
     """An unsigned MAVLink 2 frame, as pymavlink's pack builds it but without its overhead."""
-    values: list[Any] = []
-    for name, n in _layout(type(msg)):
-        value = getattr(msg, name)
-        if n:
-            values.extend(value)
-        else:
-            values.append(value.encode() if isinstance(value, str) else value)
-    payload = msg.unpacker.pack(*values)
-    plen = len(payload)
-    while plen > 1 and payload[plen - 1] == 0:  # MAVLink 2 trailing-zero truncation
-        plen -= 1
+    getter, arrays, chars = _layout(type(msg))
+    values = getter(msg)
+    if arrays or chars:
+        flat: list[Any] = []
+        for i, value in enumerate(values):
+            if i in arrays:
+                flat.extend(value)
+            elif i in chars and isinstance(value, str):
+                flat.append(value.encode())
+            else:
+                flat.append(value)
+        values = flat
+    payload = msg.unpacker.pack(*values).rstrip(b"\x00") or b"\x00"  # MAVLink 2 truncation
     mid = msg._header.msgId  # not msg.id: STATUSTEXT has a field of that name
-    head = _HEADER_V2.pack(0xFD, plen, 0, 0, seq, system_id, component_id, mid & 0xFFFF, mid >> 16)
-    body = head + payload[:plen]
+    head = _HEADER_V2.pack(
+        0xFD, len(payload), 0, 0, seq, system_id, component_id, mid & 0xFFFF, mid >> 16
+    )
+    body = head + payload
     crc = _CRC(body[1:] + bytes((msg.crc_extra,)), 0xFFFF)
     return body + struct.pack("<H", crc)
 

@@ -16,7 +16,8 @@ from mavsdk.plugins.param import Param
 from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry
 from sitl_support import running_sitl
 
-INSTANCE, GCS_PORT, SPEED = 10, 14650, 3.0
+# Not instance 10: its client port 14540 + 10 is the default GCS port 14550.
+INSTANCE, GCS_PORT, SPEED = 18, 14658, 3.0
 log_subscribe(lambda *_: True)  # keep MAVSDK's log lines out of the test output
 
 
