@@ -36,6 +36,7 @@ TIME_EPS = 1e-7  # s: autopilot times are whole microseconds
 # companion computers trim PX4's onboard streams: less to encode, send and parse per step.
 LEAN_STREAMS: dict[int, float] = {
     30: 10.0,  # ATTITUDE (ODOMETRY carries the attitude the node uses)
+    32: 10.0,  # LOCAL_POSITION_NED (likewise; kept for logs)
     31: 0.0,  # ATTITUDE_QUATERNION
     105: 0.0,  # HIGHRES_IMU
     33: 0.0,  # GLOBAL_POSITION_INT

@@ -1,0 +1,261 @@
+"""Lockstep across processes: flight speed, per-step transport overhead, round-trip latencies.
+
+1. `swerve sitl --lockstep` (a subprocess) + the autonomy node (in this process, so its
+   steps can be timed) flying local primitives on the default scenario: wall time vs
+   simulated time, and where each control step's wall time goes.
+2. MAVLink COMMAND_LONG -> COMMAND_ACK and Zenoh pub -> echo -> sub round trips on loopback.
+3. The same node against the SITL in real time: setpoint -> telemetry delay, i.e. from a
+   setpoint leaving the node until the autopilot's POSITION_TARGET_LOCAL_NED reports it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from benchmarks.timing import summary_ms, summary_us
+
+INSTANCE, ZENOH, GCS_PORT = 31, "tcp/127.0.0.1:17531", 14731
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _sitl(scenario: Path, *extra: str) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", "scenarios.cli", "sitl", str(scenario), "--instance"]
+    cmd += [str(INSTANCE), "--zenoh", ZENOH, "--gcs-port", str(GCS_PORT), *extra]
+    return subprocess.Popen(
+        cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=os.environ
+    )
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+class _Timed:
+    """Wraps the node's pieces to time brain, link and waits per control step."""
+
+    def __init__(self, node) -> None:
+        self.plan: list[float] = []
+        self.tick_gap: list[float] = []
+        self.wait: list[float] = []
+        self._sent = None
+        self._last_tick = None
+        brain_update, send, wait_tick = node.brain.update, node.link.send_setpoint, node._wait_tick
+
+        def update(state, perception):
+            t0 = time.perf_counter()
+            out = brain_update(state, perception)
+            self.plan.append(time.perf_counter() - t0)
+            return out
+
+        def send_setpoint(sp):
+            send(sp)
+            if sp.stamp_ms != getattr(self, "_last_stamp", None):  # a tick's token
+                self._last_stamp, self._sent = sp.stamp_ms, time.perf_counter()
+
+        def timed_wait():
+            tick = wait_tick()
+            now = time.perf_counter()
+            if node._phase == "fly" and tick is not None and self._sent is not None:
+                self.wait.append(now - self._sent)
+                if self._last_tick is not None:
+                    self.tick_gap.append(now - self._last_tick)
+            self._last_tick = now
+            return tick
+
+        node.brain.update, node.link.send_setpoint, node._wait_tick = (
+            update,
+            send_setpoint,
+            timed_wait,
+        )
+
+
+def _fly(scenario_path: Path, lockstep: bool, goal=None):
+    """Fly one flight with the node in-process; (result, timings, node, wall seconds)."""
+    from autonomy.link.base import Limits
+    from autonomy.link.guard import Fence
+    from autonomy.link.mavlink import MavlinkLink
+    from autonomy.link.perception import PerceptionFeed
+    from autonomy.node import FlightNode, NodeConfig, StackBrain
+    from bridge.zenoh import SessionConfig, open_session
+    from sitl.scenario import load_scenario
+
+    sc = load_scenario(scenario_path)
+    v = sc.vehicle
+    goal = goal or (v.goal[0] - v.start[0], v.goal[1] - v.start[1])
+    link = MavlinkLink(f"udpin://127.0.0.1:{14540 + INSTANCE}")
+    session = open_session(SessionConfig(connect=(ZENOH,)))
+    feed = PerceptionFeed()
+    handles = feed.subscribe(session, f"v{INSTANCE}")
+    config = NodeConfig(
+        goal=goal,
+        land=False,
+        requested=Limits(max_speed=v.max_speed, max_accel=v.max_accel, max_yaw_rate=v.max_yaw_rate),
+        fence=Fence.from_map(sc.map.size, v.start, v.radius),
+        connect_timeout=60.0,
+    )
+    node = FlightNode(link, StackBrain(sc, "local_primitives", "lookahead", goal), config,
+                      feed=feed, log=lambda _m: None)  # fmt: skip
+    timed = _Timed(node)
+    extra = ("--lockstep", "--lockstep-timeout", "10") if lockstep else ()
+    sitl = _sitl(
+        scenario_path, *extra, "--param", f"MPC_YAWRAUTO_MAX={math.degrees(v.max_yaw_rate)}"
+    )
+    try:
+        t0 = time.perf_counter()
+        result = node.run()
+        wall = time.perf_counter() - t0
+    finally:
+        _stop(sitl)
+        for h in handles:
+            h.close()
+        session.close()
+        link.close()
+    return result, timed, wall
+
+
+def bench_lockstep_flight(scenario_path: Path) -> None:
+    from sitl.scenario import load_scenario
+    from sitl.simulation import Simulation
+
+    result, timed, _ = _fly(scenario_path, lockstep=True)
+    gap, wait, plan = (np.asarray(x) for x in (timed.tick_gap, timed.wait, timed.plan))
+    sim_s = len(gap) * 0.1
+    print(f"lockstep flight (local primitives, default scenario): {result.outcome}, "
+          f"{result.flight_time:.1f} s simulated in OFFBOARD")  # fmt: skip
+    print(f"  wall per 0.1 s control step   {summary_ms(gap)}  ->  "
+          f"{sim_s / gap.sum():.1f}x real time")  # fmt: skip
+    print(f"  planner (stack.update)        {summary_ms(plan)}")
+    print(f"  token -> next tick ready      {summary_ms(wait)}  (SITL step + transport)")
+    # The SITL's own work per step, without any transport: physics, world, sensor.
+    sim = Simulation(load_scenario(scenario_path))
+    samples = []
+    for _ in range(200):
+        t0 = time.perf_counter()
+        sim.advance(None, 100_000)
+        samples.append(time.perf_counter() - t0)
+    compute = np.median(samples)
+    node_side = gap - wait - plan[: len(gap)] if len(plan) >= len(gap) else gap - wait
+    overhead = wait - compute
+    print(f"  SITL compute per step         median {compute * 1e3:7.3f} ms (in-process)")
+    print(f"  transport overhead per step   {summary_ms(overhead)}  (token->tick - compute)")
+    print(f"  rest of the node per step     {summary_ms(node_side)}  (link, guard, OS scheduling)")
+
+
+def bench_round_trips() -> None:
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from autonomy.link.mavlink import MavlinkLink
+    from bridge.zenoh import SessionConfig, open_session
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "s.yaml"
+        from sitl.scenario import default_scenario, scenario_to_dict
+
+        path.write_text(yaml.safe_dump(scenario_to_dict(default_scenario())))
+        link = MavlinkLink(f"udpin://127.0.0.1:{14540 + INSTANCE}")
+        sitl = _sitl(path)
+        try:
+            link.connect(60.0)
+            rtt = []
+            for _ in range(300):
+                t0 = time.perf_counter()
+                link.command(mavlink.MAV_CMD_REQUEST_MESSAGE, (float(mavlink.MAVLINK_MSG_ID_PING),))
+                rtt.append(time.perf_counter() - t0)
+            print(f"MAVLink COMMAND_LONG -> ACK     {summary_us(np.asarray(rtt))}")
+        finally:
+            _stop(sitl)
+            link.close()
+    hub = open_session(SessionConfig(listen=(ZENOH,)))
+    spoke = open_session(SessionConfig(connect=(ZENOH,)))
+    got = threading.Event()
+    echo_pub = hub.declare_publisher("bench/echo")
+    hub_sub = hub.declare_subscriber("bench/ping", lambda s: echo_pub.put(s.payload.to_bytes()))
+    sub = spoke.declare_subscriber("bench/echo", lambda _s: got.set())
+    pub = spoke.declare_publisher("bench/ping")
+    payload = b"x" * 1500  # about one scan
+    time.sleep(0.5)
+    rtt = []
+    for _ in range(500):
+        got.clear()
+        t0 = time.perf_counter()
+        pub.put(payload)
+        if got.wait(1.0):
+            rtt.append(time.perf_counter() - t0)
+    print(f"Zenoh put -> echo -> sub (1.5 kB) {summary_us(np.asarray(rtt))}")
+    for h in (sub, hub_sub):
+        h.undeclare()
+    spoke.close()
+    hub.close()
+
+
+def bench_real_time(scenario_path: Path) -> None:
+    """Setpoint -> telemetry: until POSITION_TARGET_LOCAL_NED (50 Hz here) shows the target."""
+    from autonomy.link.mavlink import MavlinkLink
+
+    delays: list[float] = []
+    sent: dict[float, float] = {}
+    orig_init = MavlinkLink.__init__
+
+    def init(self, url, on_status_text=None):
+        orig_init(self, url, on_status_text)
+        send, handlers = self.send_setpoint, self._handlers
+
+        def send_setpoint(sp):
+            if not math.isnan(sp.position[0]):
+                sent.setdefault(round(sp.position[0], 3), time.perf_counter())
+            send(sp)
+
+        def on_target(msg):
+            t = sent.pop(round(msg.x, 3), None)
+            if t is not None:
+                delays.append(time.perf_counter() - t)
+
+        self.send_setpoint = send_setpoint
+        handlers["POSITION_TARGET_LOCAL_NED"] = on_target
+
+        def request_streams(rates, _orig=self.request_streams):
+            _orig({**rates, 85: 50.0})
+
+        self.request_streams = request_streams
+
+    MavlinkLink.__init__ = init  # type: ignore[method-assign]
+    try:
+        result, timed, wall = _fly(scenario_path, lockstep=False, goal=(8.0, 8.0))
+    finally:
+        MavlinkLink.__init__ = orig_init  # type: ignore[method-assign]
+    gap = np.asarray(timed.tick_gap)
+    print(f"real-time flight: {result.outcome} in {wall:.1f} s wall; control step "
+          f"{summary_ms(gap)}")  # fmt: skip
+    print(f"  setpoint -> POSITION_TARGET echo {summary_ms(np.asarray(delays))} "
+          f"(n={len(delays)}, includes the 50 Hz stream wait)")  # fmt: skip
+
+
+def main() -> None:
+    from sitl.scenario import default_scenario, scenario_to_dict
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "default.yaml"
+        path.write_text(yaml.safe_dump(scenario_to_dict(default_scenario())))
+        bench_lockstep_flight(path)
+        bench_round_trips()
+        bench_real_time(path)
+
+
+if __name__ == "__main__":
+    main()
