@@ -97,8 +97,9 @@ def bench_speed(speed: float = 50.0, window: float = 5.0) -> None:
         rtf = (t1 - t0) / 1000 / (wall1 - wall0)
         cpu = (cpu1 - cpu0) / (wall1 - wall0)
         print(
-            f"hover at --speed {speed:g}: real-time factor {rtf:5.1f}x, SITL CPU {cpu:4.0%} "
-            f"of one core, {n / (wall1 - wall0):6.0f} API datagrams/s (all streams on)"
+            f"hover at --speed {speed:g}: real-time factor {rtf:5.1f}x, SITL CPU {cpu:4.0%} of "
+            f"one core ({rtf / cpu:5.1f} simulated s per CPU s), "
+            f"{n / (wall1 - wall0):6.0f} API datagrams/s (all streams on)"
         )
     finally:
         proc.send_signal(signal.SIGINT)
