@@ -51,7 +51,7 @@ class Clock(Protocol):
 class RealTimeClock:
     """Simulation time = speed x wall time, re-based after stalls longer than `max_lag`."""
 
-    def __init__(self, speed: float = 1.0, max_lag: float = 0.1) -> None:
+    def __init__(self, speed: float = 1.0, max_lag: float = 0.5) -> None:
         if not speed > 0:
             raise ValueError(f"speed must be positive, got {speed}")
         self.speed = speed
