@@ -387,7 +387,7 @@ class FlightNode:
         with _ignore_errors(self.log):
             self._command(lambda: self.link.set_mode(HOLD), "Hold")
         self.log(f"fly: {outcome}; switched to Hold")
-        if not c.land:
+        if not c.land or outcome == "interrupted":  # an interrupt hands back, nothing more
             return
         with _ignore_errors(self.log):
             self._command(self.link.land, "land")

@@ -160,3 +160,59 @@ def lockstep_flight(
             sitl.stop()
         sub.close()
         session.close()
+
+
+class Gcs:
+    """The SITL's GCS link, as a ground station sees it: modes, texts, commands."""
+
+    def __init__(self, port: int, instance: int) -> None:
+        import socket
+
+        from pymavlink.dialects.v20 import common as mavlink
+
+        self._mavlink = mavlink
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", port))
+        self.sock.settimeout(0.05)
+        self.target = ("127.0.0.1", 18570 + instance)
+        self.sysid = instance + 1
+        self.mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+        self.modes: list[tuple[int, int, bool]] = []  # (time_ms, custom_mode, armed)
+        self.texts: list[tuple[int, str]] = []
+        self.time_ms = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        parser = self._mavlink.MAVLink(None)
+        while not self._stop.is_set():
+            try:
+                data = self.sock.recv(65535)
+            except (TimeoutError, OSError):
+                continue
+            for msg in parser.parse_buffer(data) or []:
+                self.time_ms = max(self.time_ms, getattr(msg, "time_boot_ms", 0))
+                kind = msg.get_type()
+                if kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                    self.modes.append((self.time_ms, msg.custom_mode, bool(msg.base_mode & 128)))
+                elif kind == "STATUSTEXT":
+                    self.texts.append((self.time_ms, msg.text))
+
+    def command(self, command: int, *params: float) -> None:
+        import math
+
+        padded = [*params] + [math.nan] * (7 - len(params))
+        msg = self._mavlink.MAVLink_command_long_message(self.sysid, 1, command, 0, *padded)
+        self.sock.sendto(msg.pack(self.mav), self.target)
+
+    def set_mode(self, main: int, sub: int = 0) -> None:
+        self.command(176, 1.0, float(main), float(sub))
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(1.0)
+        self.sock.close()
+
+
+HOLD_MODE = 0x03040000
