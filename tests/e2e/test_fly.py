@@ -8,6 +8,7 @@ import socket
 import threading
 import time
 
+import pytest
 from fly_support import (
     Process,
     fly_args,
@@ -85,7 +86,11 @@ def _watch_gcs(port: int, texts: list[tuple[int, str]], stop: threading.Event) -
                     texts.append((now_ms, msg.text))
 
 
-def test_killing_fly_mid_flight_triggers_the_offboard_loss_failsafe(tmp_path) -> None:
+@pytest.mark.parametrize(
+    "clock", [("--lockstep", "--lockstep-timeout", "1"), ("--speed", "2")], ids=["lockstep", "2x"]
+)
+def test_killing_fly_mid_flight_triggers_the_offboard_loss_failsafe(tmp_path, clock) -> None:
+    lockstep = clock[0] == "--lockstep"
     path = scenario(tmp_path, "kill", 2, 0, 0.0, goal=(40.0, 40.0))
     instance, zenoh, gcs = 22, ZENOH.format(17522), 14722
     texts: list[tuple[int, str]] = []
@@ -97,9 +102,7 @@ def test_killing_fly_mid_flight_triggers_the_offboard_loss_failsafe(tmp_path) ->
     sitl = None
     try:
         fly.wait_line("fly: listening")
-        sitl = Process.start(
-            *sitl_args(path, instance, zenoh, gcs, "--lockstep", "--lockstep-timeout", "1")
-        )
+        sitl = Process.start(*sitl_args(path, instance, zenoh, gcs, *clock))
         fly.wait_line("fly: OFFBOARD", timeout=60)
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:  # well into the offboard flight
@@ -108,7 +111,8 @@ def test_killing_fly_mid_flight_triggers_the_offboard_loss_failsafe(tmp_path) ->
             time.sleep(0.01)
         fly.proc.kill()
         fly.proc.wait(5)
-        time.sleep(0.3)  # the last truth arrives; the world holds still for 1 s wall
+        if lockstep:
+            time.sleep(0.3)  # the last truth arrives; the world holds still for 1 s wall
         killed_at = truth.messages[-1].stamp
         deadline = time.monotonic() + 10
         while time.monotonic() < deadline and not any("Failsafe" in t for _, t in texts):
@@ -117,8 +121,10 @@ def test_killing_fly_mid_flight_triggers_the_offboard_loss_failsafe(tmp_path) ->
         # The last setpoint reached the SITL at killed_at (or one period before, if no
         # keep-alive came after the last token): the failsafe must follow COM_OF_LOSS_T = 1 s
         # later within one control period; the GCS link's time is sampled at 15 Hz.
+        # In real time the kill itself lands somewhere inside a control period.
         delay = failsafe_ms / 1000.0 - killed_at
-        assert 1.0 - 0.1 - 0.07 <= delay <= 1.0 + 0.1, (delay, texts)
+        slack = 0.0 if lockstep else 0.1
+        assert 1.0 - 0.1 - 0.07 - slack <= delay <= 1.0 + 0.1 + slack, (delay, texts)
     finally:
         stop.set()
         fly.stop()
