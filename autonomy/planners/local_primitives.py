@@ -39,6 +39,10 @@ class LocalPrimitivesConfig:
     # With no safe segment: fly the statically safe one with the widest gap to the tracks
     # ("widest") or the one that collides latest ("latest"); off: brake.
     evasive_fallback: bool = True
+    # When no minimum-jerk segment is safe: full-acceleration escapes in every heading,
+    # held this long (s) and then braked; faster to get out of a closing gap than jerk-limited
+    # segments.
+    escape_durations: tuple[float, ...] = (0.6, 1.2)
     fallback: Literal["widest", "latest"] = "widest"
     accel_tolerance: float = 1.3
 
@@ -58,6 +62,39 @@ def _brake_tail(
     return p, v, a
 
 
+def escape_manoeuvres(
+    p0: np.ndarray,
+    v0: np.ndarray,
+    dirs: np.ndarray,
+    durations: np.ndarray,
+    lim: PlannerLimits,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Full acceleration along each heading for each duration (speed capped), then a stop.
+
+    Returns local times (K,) and p, v, a (B, K, 2) with B = headings x durations.
+    """
+    d = np.tile(dirs, (len(durations), 1))
+    hold = np.repeat(durations, len(dirs))
+    k = int(np.ceil((durations.max() + 2 * lim.v_max / lim.a_max) / lim.dt)) + 1
+    t = lim.dt * np.arange(k)
+    p = np.empty((len(d), k, 2))
+    v = np.empty_like(p)
+    p[:, 0], v[:, 0] = p0, v0
+    for i in range(1, k):
+        vel = v[:, i - 1]
+        speed = np.linalg.norm(vel, axis=1, keepdims=True)
+        brake = -vel / np.maximum(speed, 1e-9) * np.minimum(lim.a_max, speed / lim.dt)
+        acc = np.where((t[i - 1] < hold)[:, None], lim.a_max * d, brake)
+        new = vel + acc * lim.dt
+        new_speed = np.linalg.norm(new, axis=1, keepdims=True)
+        new = np.where(new_speed > lim.v_max, new / np.maximum(new_speed, 1e-9) * lim.v_max, new)
+        v[:, i] = new
+        p[:, i] = p[:, i - 1] + 0.5 * (vel + new) * lim.dt
+    a = np.zeros_like(v)
+    a[:, :-1] = np.diff(v, axis=1) / lim.dt
+    return t, p, v, a
+
+
 @register("local_primitives")
 class LocalPrimitives(Planner):
     """Greedy best-first choice among short minimum-jerk segments, every cycle."""
@@ -66,6 +103,7 @@ class LocalPrimitives(Planner):
         super().__init__(limits)
         self.config = config or LocalPrimitivesConfig()
         self._evasive: Trajectory | None = None
+        self._escape_choice: Trajectory | None = None
         n = self.config.headings
         theta = 2 * np.pi * np.arange(n) / n
         self._dirs = np.column_stack((np.cos(theta), np.sin(theta)))
@@ -173,7 +211,7 @@ class LocalPrimitives(Planner):
         """
         cfg, lim = self.config, self.limits
         pf, vf, duration, cost = self._candidates(req)
-        self._evasive = None
+        self._evasive = self._escape_choice = None
         t, p, v, a = self._sample(req, pf, vf, duration, cfg.coarse_stride)
         first, gap, static_ok = self._check(req, t, p, v, a)
         passed = first == len(t) - 1
@@ -188,6 +226,9 @@ class LocalPrimitives(Planner):
             if ok.size:
                 c = ok[0]
                 return Trajectory(req.time, lim.dt, p[c], v[c], a[c])
+        escape = self._escape(req, gap, static_ok, first)
+        if escape is not None:
+            return escape
         if cfg.evasive_fallback:
             score = np.where(static_ok, gap, -np.inf) if cfg.fallback == "widest" else first
             c = int(np.argmax(score))
@@ -196,5 +237,36 @@ class LocalPrimitives(Planner):
                 self._evasive = Trajectory(req.time, lim.dt, p[0], v[0], a[0])
         return None
 
+    def _escape(
+        self, req: PlanRequest, gap: np.ndarray, static_ok: np.ndarray, first: np.ndarray
+    ) -> Trajectory | None:
+        """The best safe full-acceleration escape, if any; else refresh the evasive choice.
+
+        `gap`, `static_ok` and `first` are the coarse results of the minimum-jerk segments,
+        so the evasive fallback can pick from both families.
+        """
+        cfg, lim = self.config, self.limits
+        if not cfg.escape_durations:
+            return None
+        t, p, v, a = escape_manoeuvres(
+            req.position, req.velocity, self._dirs, np.asarray(cfg.escape_durations), lim
+        )
+        first_e, gap_e, static_e = self._check(req, t, p, v, a)
+        safe = first_e == len(t) - 1
+        if safe.any():
+            end = p[:, -1]
+            cost = np.linalg.norm(end - req.target, axis=1) + cfg.clearance_weight * np.maximum(
+                cfg.clearance_target - gap_e, 0.0
+            )
+            c = int(np.argmin(np.where(safe, cost, np.inf)))
+            return Trajectory(req.time, lim.dt, p[c], v[c], a[c])
+        if cfg.evasive_fallback and cfg.fallback == "widest":
+            score = np.where(static_e, gap_e, -np.inf)
+            c = int(np.argmax(score))
+            best_jerk = np.where(static_ok, gap, -np.inf).max(initial=-np.inf)
+            if np.isfinite(score[c]) and score[c] > best_jerk:
+                self._escape_choice = Trajectory(req.time, lim.dt, p[c], v[c], a[c])
+        return None
+
     def _fallback(self, req: PlanRequest) -> Trajectory | None:
-        return self._evasive
+        return self._escape_choice or self._evasive
