@@ -45,6 +45,8 @@ def run_demo_command(args: argparse.Namespace) -> int:
             wall_timeout=args.timeout,
         )
     )
+    if result.fly_outcome != result.outcome:  # the autonomy cannot see the truth
+        print(f"demo: swerve fly reported {result.fly_outcome}; the ground truth: {result.outcome}")
     print(
         f"demo: outcome {result.outcome} in {result.flight_time:.1f} s, path "
         f"{result.path_length:.1f} m, min clearance {result.min_clearance:.2f} m, "
