@@ -224,6 +224,14 @@ class Commander:
         self._nav = Loiter(target, yaw if math.isfinite(yaw) else self.vehicle.state.yaw)
         return ACCEPTED
 
+    def change_speed(self, speed: float) -> Result:
+        """DO_CHANGE_SPEED (command or mission item): the ground speed of the auto modes,
+        applied as the controller's MPC_XY_CRUISE."""
+        if not math.isfinite(speed) or speed <= 0.0:
+            return ACCEPTED  # -1 / NaN: no change, as in PX4
+        self.params.set("MPC_XY_CRUISE", min(speed, float(self.params.get("MPC_XY_VEL_MAX"))))
+        return ACCEPTED
+
     def terminate(self) -> Result:
         """DO_FLIGHTTERMINATION: motors off wherever the vehicle is."""
         self.say("Flight termination active", mavlink.MAV_SEVERITY_EMERGENCY)
@@ -351,6 +359,9 @@ class Commander:
     def _after_step(self, mode: FlightMode, out: NavOutput, state: VehicleState) -> None:
         nav = self._nav
         if isinstance(nav, Mission):
+            for speed in nav.speed_changes:
+                self.change_speed(speed)
+            nav.speed_changes.clear()
             for seq in nav.reached:
                 self.outbox.append(mavlink.MAVLink_mission_item_reached_message(seq))
             nav.reached.clear()

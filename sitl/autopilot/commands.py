@@ -165,6 +165,10 @@ def do_reposition(ctx: CommandContext, c: CommandArgs, _s: StreamSchedule) -> Re
     return _r(ctx.commander.reposition((north, east, down), c.p4))
 
 
+def change_speed(ctx: CommandContext, c: CommandArgs, _s: StreamSchedule) -> Reply:
+    return _r(ctx.commander.change_speed(c.p2))
+
+
 def flight_termination(ctx: CommandContext, c: CommandArgs, _s: StreamSchedule) -> Reply:
     if c.p1 >= 0.5:
         return _r(ctx.commander.terminate())
@@ -224,6 +228,7 @@ HANDLERS: dict[int, Handler] = {
     mavlink.MAV_CMD_DO_SET_MODE: do_set_mode,
     mavlink.MAV_CMD_DO_REPOSITION: do_reposition,
     mavlink.MAV_CMD_DO_FLIGHTTERMINATION: flight_termination,
+    mavlink.MAV_CMD_DO_CHANGE_SPEED: change_speed,
     mavlink.MAV_CMD_REQUEST_MESSAGE: request_message,
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
     mavlink.MAV_CMD_GET_HOME_POSITION: get_home_position,

@@ -188,6 +188,7 @@ class Mission:
         self.leg: Any = None
         self.arrived_at: float | None = None  # when the vehicle came within the radius
         self.reached: list[int] = []  # seqs reached since last polled
+        self.speed_changes: list[float] = []  # DO_CHANGE_SPEED items passed since last polled
         self.wants_rtl = False
 
     @property
@@ -198,7 +199,9 @@ class Mission:
         while not self.finished:
             item = self.items[self.seq]
             if item.command not in _NAV_COMMANDS:
-                self._advance(i)  # DO_* items: nothing to fly
+                if item.command == mavlink.MAV_CMD_DO_CHANGE_SPEED:
+                    self.speed_changes.append(item.param2)
+                self._advance(i)  # other DO_* items: nothing to fly
                 continue
             if item.command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
                 self.wants_rtl = True

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from ap_harness import Harness
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -108,3 +109,27 @@ def test_mission_mode_needs_a_mission(harness: Harness) -> None:
     h = harness
     h.run(BOOT_TIME + 0.1)
     assert h.set_mode(4, 4) == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+
+
+def test_do_change_speed_sets_the_auto_speed(harness: Harness) -> None:
+    h = harness
+    change = mavlink.MAV_CMD_DO_CHANGE_SPEED
+    assert h.command(change, 1, 2.0, -1) == mavlink.MAV_RESULT_ACCEPTED
+    assert h.ap.params.get("MPC_XY_CRUISE") == 2.0
+    assert h.command(change, 1, -1.0, -1) == mavlink.MAV_RESULT_ACCEPTED  # -1: unchanged
+    assert h.ap.params.get("MPC_XY_CRUISE") == 2.0
+    # In a mission: the leg after the DO_CHANGE_SPEED item flies at that speed.
+    speed_item = mavlink.MAVLink_mission_item_int_message(
+        1, 1, 1, 2, change, 0, 1, 1, 1.5, -1, 0, 0, 0, math.nan, 0
+    )
+    items = [
+        _item(h, 0, mavlink.MAV_CMD_NAV_TAKEOFF, 0.0, 0.0, 3.0),
+        speed_item,
+        _item(h, 2, mavlink.MAV_CMD_NAV_WAYPOINT, 15.0, 0.0, 3.0),
+    ]
+    _upload(h, items)
+    h.run(BOOT_TIME + 0.1)
+    h.set_mode(4, 4)
+    h.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert h.run(20.0, until=lambda: h.state.position[0] > 5.0)
+    assert h.state.velocity[0] == pytest.approx(1.5, abs=0.1)
