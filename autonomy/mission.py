@@ -3,7 +3,8 @@
 `fly_once` wires the vehicle link, the perception feed, the avoidance stack and the optional
 MCAP recorder around one `FlightNode` run. `swerve fly` calls it once; `swerve fly --serve`
 answers missions on the Zenoh queryable `swerve/<v>/autonomy/mission` (a scenario plus the
-planner, gaze and log path), so a batch runner resets the simulator and flies trial after
+planner, gaze and log path; the outcome follows on `swerve/<v>/autonomy/result`), so a batch
+runner resets the simulator and flies trial after
 trial without starting a process per flight.
 """
 
@@ -13,8 +14,9 @@ import contextlib
 import json
 import queue
 import threading
+import uuid
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import yaml
@@ -25,6 +27,8 @@ from bridge.zenoh import vehicle_key
 from sitl.scenario import Scenario, parse_scenario, scenario_to_dict
 
 MISSION_KEY = "autonomy/mission"
+ALIVE_KEY = "autonomy/alive"  # a liveliness token while the mission server is up
+RESULT_KEY = "autonomy/result"  # the outcome of each mission, with its id
 
 
 @dataclass(frozen=True)
@@ -48,10 +52,12 @@ class Mission:
     gaze: str
     goal: tuple[float, float] | None = None  # local NED; default: the scenario's goal
     record: str | None = None
+    id: str = field(default_factory=lambda: uuid.uuid4().hex)
 
     def to_json(self) -> bytes:
         return json.dumps(
             {
+                "id": self.id,
                 "scenario": scenario_to_dict(self.scenario),
                 "planner": self.planner,
                 "gaze": self.gaze,
@@ -76,6 +82,7 @@ class Mission:
             gaze=str(data.get("gaze") or scenario.autonomy.gaze),
             goal=(float(goal[0]), float(goal[1])) if goal else None,
             record=data.get("record"),
+            id=str(data.get("id") or uuid.uuid4().hex),
         )
 
 
@@ -176,39 +183,82 @@ def start_recorder(mission: Mission, session: Any, vehicle: str, link: Any):
 def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
     """Fly missions from `swerve/<v>/autonomy/mission` one at a time until `stop` is set.
 
-    Each query is answered after its flight with the JSON summary, or an error reply that
-    says why the mission could not be flown.
+    A query is answered at once (accepted, or why the mission is malformed), because Zenoh
+    routes time out long-held queries; the outcome of the flight is then published on
+    `swerve/<v>/autonomy/result` with the mission's id.
     """
     pending: queue.Queue = queue.Queue()
     key = vehicle_key(options.vehicle, MISSION_KEY)
-    queryable = session.declare_queryable(key, pending.put)
+    results = session.declare_publisher(vehicle_key(options.vehicle, RESULT_KEY))
+
+    def on_query(query: Any) -> None:
+        payload = query.payload.to_bytes() if query.payload else b""
+        try:
+            mission = Mission.from_json(payload)
+        except SwerveError as exc:
+            query.reply_err(str(exc).encode())
+            return
+        pending.put(mission)
+        query.reply(key, json.dumps({"accepted": mission.id}).encode())
+
+    queryable = session.declare_queryable(key, on_query)
+    alive = session.liveliness().declare_token(vehicle_key(options.vehicle, ALIVE_KEY))
     options.log(f"fly: serving missions on {key}")
     try:
         while not stop.is_set():
             try:
-                query = pending.get(timeout=0.2)
+                mission = pending.get(timeout=0.2)
             except queue.Empty:
                 continue
-            _answer(query, key, options, session)
+            results.put(json.dumps(_fly_reporting(mission, options, session)).encode())
     finally:
+        alive.undeclare()
         queryable.undeclare()
+        results.undeclare()
 
 
-def _answer(query: Any, key: str, options: FlyOptions, session: Any) -> None:
+def _fly_reporting(mission: Mission, options: FlyOptions, session: Any) -> dict:
     try:
-        mission = Mission.from_json(query.payload.to_bytes() if query.payload else b"")
         result = fly_once(mission, options, session)
     except SwerveError as exc:
-        query.reply_err(str(exc).encode())
-        return
-    query.reply(key, json.dumps(summary(result) | {"reason": result.reason}).encode())
+        options.log(f"fly: mission {mission.id}: {exc}")
+        return {"id": mission.id, "outcome": "error", "reason": str(exc)}
+    options.log(f"fly: mission {mission.id}: {result.outcome}")
+    return {"id": mission.id, **summary(result), "reason": result.reason}
+
+
+def server_alive(session: Any, vehicle: str, timeout: float = 0.5) -> bool:
+    """True if a `swerve fly --serve` for `vehicle` is up."""
+    replies = session.liveliness().get(vehicle_key(vehicle, ALIVE_KEY), timeout=timeout)
+    return any(reply.ok is not None for reply in replies)
 
 
 def request_mission(session: Any, vehicle: str, mission: Mission, timeout: float) -> dict:
-    """Ask a `swerve fly --serve` process to fly `mission`; returns its summary."""
+    """Have a `swerve fly --serve` process fly `mission`; returns its result summary."""
     key = vehicle_key(vehicle, MISSION_KEY)
-    for reply in session.get(key, payload=mission.to_json(), timeout=timeout):
+    done: queue.Queue = queue.Queue()
+
+    def on_result(sample: Any) -> None:
+        data = json.loads(sample.payload.to_bytes())
+        if data.get("id") == mission.id:
+            done.put(data)
+
+    subscriber = session.declare_subscriber(vehicle_key(vehicle, RESULT_KEY), on_result)
+    try:
+        _send(session, key, mission)
+        try:
+            return done.get(timeout=timeout)
+        except queue.Empty:
+            raise SwerveError(
+                f"{key}: mission {mission.id} not finished in {timeout:g} s"
+            ) from None
+    finally:
+        subscriber.undeclare()
+
+
+def _send(session: Any, key: str, mission: Mission) -> None:
+    for reply in session.get(key, payload=mission.to_json(), timeout=5.0):
         if reply.ok is not None:
-            return json.loads(reply.ok.payload.to_bytes())
+            return
         raise SwerveError(f"{key}: {reply.err.payload.to_bytes().decode(errors='replace')}")
-    raise SwerveError(f"{key}: no autonomy answered within {timeout:g} s")
+    raise SwerveError(f"{key}: no autonomy answered within 5 s")

@@ -42,8 +42,17 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def run(args: argparse.Namespace) -> int:
+    import signal
+
     from scenarios.runner.batch import BatchOptions, run_batch
+
+    # A terminated batch stops like an interrupted one: finished flights stay, CSV is written.
+    signal.signal(signal.SIGTERM, _interrupt)
 
     summary = run_batch(
         BatchOptions(

@@ -1,0 +1,182 @@
+"""A flight worker: one long-lived `swerve sitl --lockstep` + `swerve fly --serve` pair.
+
+Per trial the worker resets the simulator to the trial's scenario (`swerve/<v>/sim/reset`),
+asks the autonomy to fly it with the trial's planner and gaze and to record it
+(`swerve/<v>/autonomy/mission`), then reads the outcome back from the MCAP log alone, as
+`swerve analyze` does. Nothing about the flight comes from in-process state.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from autonomy.mission import Mission, request_mission, server_alive
+from bridge.errors import SwerveError
+from bridge.zenoh import SessionConfig, default_endpoint, open_session, vehicle_name
+from scenarios.analyze import analyze_file
+from scenarios.demo import vehicle_params
+from scenarios.runner.plan import FlightTask
+from scenarios.runner.store import FlightRow
+from sitl.perception_pub import request_reset
+from sitl.scenario import Scenario, default_scenario, scenario_to_dict
+
+LOCKSTEP_TIMEOUT_S = 5.0  # wall seconds the SITL waits for the autonomy before running free
+START_TIMEOUT_S = 90.0  # first start compiles the physics kernels on a cold cache
+WALL_PER_SIM_SECOND = 2.0  # generous: lockstep flights run far faster than real time
+STOP_GRACE_S = 5.0
+
+
+def _swerve(*args: str) -> list[str]:
+    return [sys.executable, "-m", "scenarios.cli", *args]
+
+
+def _fmt(point: tuple[float, float]) -> str:
+    return f"{point[0]:g},{point[1]:g}"
+
+
+def error_row(task: FlightTask, reason: str) -> FlightRow:
+    t = task.trial
+    return FlightRow(
+        t.map_id, t.trial, t.planner, t.gaze, _fmt(t.start), _fmt(t.goal), t.max_speed,
+        "error", float("nan"), float("nan"), float("nan"), task.log,
+    )  # fmt: skip
+
+
+class FlightWorker:
+    """Owns one sitl + fly pair on SITL instance `instance` (its ports and Zenoh hub)."""
+
+    def __init__(self, instance: int, directory: Path, scenario: Scenario | None = None) -> None:
+        self.instance = instance
+        self.directory = Path(directory)
+        self.vehicle = vehicle_name(instance)
+        self.endpoint = default_endpoint(instance)
+        self._scenario = scenario
+        self._procs: list[subprocess.Popen] = []
+        self._session = None
+        self._work = self.directory / "work" / f"i{instance}"
+
+    def __enter__(self) -> FlightWorker:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- lifetime -------------------------------------------------------------------------
+    def start(self) -> None:
+        self._work.mkdir(parents=True, exist_ok=True)
+        scenario = self._scenario or default_scenario()
+        path = self._work / "scenario.yaml"
+        path.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))
+        instance = str(self.instance)
+        fly_log = (self._work / "fly.log").open("a")
+        sitl_log = (self._work / "sitl.log").open("a")
+        fly = _swerve(
+            "fly", "--serve", "--instance", instance, "--zenoh", self.endpoint,
+            "--connect", f"udpin://127.0.0.1:{14540 + self.instance}", "--timeout", "60",
+        )  # fmt: skip
+        sitl = _swerve(
+            "sitl", str(path), "--lockstep", "--lockstep-timeout", str(LOCKSTEP_TIMEOUT_S),
+            "--instance", instance, "--zenoh", self.endpoint,
+            "--gcs-port", str(24550 + self.instance), *vehicle_params(scenario),
+        )  # fmt: skip
+        self._procs = [
+            subprocess.Popen(sitl, stdout=sitl_log, stderr=subprocess.STDOUT),
+            subprocess.Popen(fly, stdout=fly_log, stderr=subprocess.STDOUT),
+        ]
+        self._session = open_session(SessionConfig(connect=(self.endpoint,)))
+        self._wait_ready()
+
+    def _wait_ready(self) -> None:
+        """Up when the SITL answers a reset and the autonomy's liveliness token shows."""
+        deadline = time.monotonic() + START_TIMEOUT_S
+        scenario = self._scenario or default_scenario()
+        while time.monotonic() < deadline:
+            for proc in self._procs:
+                if proc.poll() is not None:
+                    raise SwerveError(
+                        f"run: worker {self.instance}: {proc.args[3]} exited with "
+                        f"{proc.returncode} (see {self._work})"
+                    )
+            if server_alive(self._session, self.vehicle):
+                try:
+                    request_reset(self._session, self.vehicle, scenario, timeout=1.0)
+                    return
+                except SwerveError:
+                    pass
+            time.sleep(0.2)
+        raise SwerveError(f"run: worker {self.instance}: not ready in {START_TIMEOUT_S:g} s")
+
+    def restart(self) -> None:
+        self.close()
+        self.start()
+
+    def close(self) -> None:
+        for proc in reversed(self._procs):
+            if proc.poll() is None:
+                proc.terminate()
+        for proc in self._procs:
+            try:
+                proc.wait(STOP_GRACE_S)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        self._procs = []
+        if self._session is not None:
+            self._session.close()
+            self._session = None
+
+    # -- flights --------------------------------------------------------------------------
+    def fly(self, task: FlightTask) -> FlightRow:
+        log = self.directory / task.log
+        log.parent.mkdir(parents=True, exist_ok=True)
+        log.unlink(missing_ok=True)
+        request_reset(self._session, self.vehicle, task.scenario)
+        mission = Mission(
+            scenario=task.scenario,
+            planner=task.trial.planner,
+            gaze=task.trial.gaze,
+            record=str(log),
+        )
+        budget = 60.0 + WALL_PER_SIM_SECOND * task.scenario.run.timeout
+        request_mission(self._session, self.vehicle, mission, timeout=budget)
+        return row_from_log(task, log)
+
+    def run(self, task: FlightTask) -> FlightRow:
+        """Fly `task`; a failure becomes an `error` row and a fresh pair for the next one."""
+        try:
+            return self.fly(task)
+        except Exception as exc:  # one bad flight must not end the batch
+            print(
+                f"run: worker {self.instance}: map {task.trial.map_id} trial "
+                f"{task.trial.trial}: {type(exc).__name__}: {exc}",
+                file=sys.stderr,
+                flush=True,
+            )
+            self.restart()
+            return error_row(task, str(exc))
+
+
+def row_from_log(task: FlightTask, log: Path) -> FlightRow:
+    """The `flights.csv` row of one flight, recomputed from its MCAP log."""
+    report = analyze_file(log)
+    t = task.trial
+    return FlightRow(
+        map_id=t.map_id,
+        trial=t.trial,
+        planner=t.planner,
+        gaze=t.gaze,
+        start=_fmt(t.start),
+        goal=_fmt(t.goal),
+        max_speed=t.max_speed,
+        outcome=report.outcome,
+        time_s=report.time_s,
+        path_length_m=report.path_length_m,
+        min_clearance_m=report.min_clearance_m,
+        log=task.log,
+    )
