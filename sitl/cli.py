@@ -60,6 +60,7 @@ def _parse_params(items: list[str]) -> dict[str, float]:
 def run_sitl(args: argparse.Namespace) -> int:
     import dataclasses
     import signal
+    import sys
 
     from bridge.errors import SwerveError
     from sitl.autopilot.geo import Home, parse_home
@@ -108,6 +109,7 @@ def run_sitl(args: argparse.Namespace) -> int:
             signal.signal(sig, lambda *_: node.stop())
         print(node.banner(), flush=True)
         node.run()
+        print(node.summary(), file=sys.stderr, flush=True)
     finally:
         if perception is not None:
             perception.close()

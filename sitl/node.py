@@ -109,6 +109,16 @@ class SitlNode:
             f" | {mode} | scenario {self.sim.scenario.name}"
         )
 
+    def summary(self) -> str:
+        """One line of link statistics, printed on exit."""
+        parts = [
+            f"{link.config.name}: {link.stats.received} received, {link.stats.garbage} garbage,"
+            f" {link.stats.rejected_unsigned} unsigned rejected, {link.stats.sent} sent"
+            for link in self.links
+        ]
+        sim = f"{self.sim.time:.1f} s simulated, {self.stats.collisions} collisions"
+        return f"swerve sitl: {sim} | " + " | ".join(parts)
+
     def add_step_listener(self, listener: StepListener) -> None:
         self._listeners.append(listener)
 
