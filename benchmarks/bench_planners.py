@@ -24,6 +24,7 @@ from autonomy.stack import AvoidanceStack
 from sitl.scenario import Scenario, apply_overrides, default_scenario, parse_scenario
 from sitl.scenario import scenario_to_dict as to_dict
 
+SEARCH_TIMES: list[float] = []
 TARGETS_MS = {
     "tracker+grid": 1.0,
     "gaze": 1.0,
@@ -69,6 +70,9 @@ def _fly_timed(scenario: Scenario, planner: str, gaze_times: dict[str, list[floa
     grid_t: list[float] = []
     tracker_t: list[float] = []
     stack.planner.plan = _timed(stack.planner.plan, plan_t)  # type: ignore[method-assign]
+    if planner == "global_primitives":  # also time the A* searches alone (replanning cycles)
+        search = stack.planner._search  # type: ignore[attr-defined]
+        stack.planner._search = _timed(search, SEARCH_TIMES)  # type: ignore[attr-defined]
     stack.grid.update = _timed(stack.grid.update, grid_t)  # type: ignore[method-assign]
     stack.tracker.update = _timed(stack.tracker.update, tracker_t)  # type: ignore[method-assign]
     if gaze_times is not None:
@@ -116,6 +120,8 @@ def main(argv: list[str] | None = None) -> None:
         print(_line(f"gaze {name}", samples, TARGETS_MS.get(name, TARGETS_MS["gaze"])))
     for name, samples in plan_times.items():
         print(_line(name, samples, TARGETS_MS[name]))
+        if name == "global_primitives" and SEARCH_TIMES:
+            print(_line("  of which A*", SEARCH_TIMES, TARGETS_MS[name]))
     feasible = mpc_solves - mpc_failed
     print(
         f"  mpc solves: {mpc_solves}, feasible {100 * feasible / max(mpc_solves, 1):.1f} %, "

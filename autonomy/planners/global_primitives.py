@@ -24,7 +24,10 @@ from autonomy.planners.collision import unsafe_samples
 @dataclass(frozen=True)
 class GlobalPrimitivesConfig:
     duration: float = 2.0  # T of every primitive (s)
-    accel_levels: int = 5  # per axis, spread over [-a_max, a_max]; kept where |a| <= a_max
+    # Sampled accelerations: zero plus these fractions of a_max in each of the directions
+    # (a polar set, so diagonal cruise velocities are on the lattice too).
+    accel_directions: int = 16
+    accel_fractions: tuple[float, ...] = (0.5, 1.0)
     max_expansions: int = 100
     heuristic: Literal["min_time", "reference"] = "min_time"
     time_weight: float = 10.0  # rho of eq. 6 and of the edge cost (|a|^2 + rho) T
@@ -32,6 +35,7 @@ class GlobalPrimitivesConfig:
     state_cell: float = 0.5  # closed-list resolution of positions (m) and velocities (m/s)
     replan_remaining: float = 1.0  # replan when less than this is left of a partial path (s)
     max_deviation: float = 1.5  # replan when the vehicle is this far off the plan (m)
+    check_horizon: float = float("inf")  # s of constant-velocity track prediction trusted
 
 
 def min_time_heuristic(dp: np.ndarray, v: np.ndarray, rho: float) -> np.ndarray:
@@ -62,9 +66,11 @@ class GlobalPrimitives(Planner):
     def __init__(self, limits: PlannerLimits, config: GlobalPrimitivesConfig | None = None):
         super().__init__(limits)
         self.config = config or GlobalPrimitivesConfig()
-        lv = np.linspace(-limits.a_max, limits.a_max, self.config.accel_levels)
-        grid = np.stack(np.meshgrid(lv, lv, indexing="ij"), axis=-1).reshape(-1, 2)
-        self._accels = grid[np.linalg.norm(grid, axis=1) <= limits.a_max * (1 + 1e-9)]
+        cfg = self.config
+        theta = 2 * np.pi * np.arange(cfg.accel_directions) / cfg.accel_directions
+        unit = np.column_stack((np.cos(theta), np.sin(theta)))
+        rings = [f * limits.a_max * unit for f in cfg.accel_fractions]
+        self._accels = np.vstack([np.zeros((1, 2)), *rings])
         k = max(round(self.config.duration / limits.dt), 1)
         self._tau = limits.dt * np.arange(1, k + 1)  # sample times within a primitive
         self._current: Trajectory | None = None
@@ -94,7 +100,13 @@ class GlobalPrimitives(Planner):
             return None
         lim = self.limits
         unsafe = unsafe_samples(
-            req.grid, req.tracks, rest.positions[None], rest.times, lim.radius, lim.margin
+            req.grid,
+            req.tracks,
+            rest.positions[None],
+            rest.times,
+            lim.radius,
+            lim.margin,
+            self.config.check_horizon,
         )
         return None if unsafe.any() else rest
 
