@@ -130,8 +130,6 @@ def _fly(scenario_path: Path, lockstep: bool, goal=None):
 
 
 def bench_lockstep_flight(scenario_path: Path) -> None:
-    from sitl.scenario import load_scenario
-    from sitl.simulation import Simulation
 
     result, timed, _ = _fly(scenario_path, lockstep=True)
     gap, wait, plan = (np.asarray(x) for x in (timed.tick_gap, timed.wait, timed.plan))
@@ -142,19 +140,83 @@ def bench_lockstep_flight(scenario_path: Path) -> None:
           f"{sim_s / gap.sum():.1f}x real time")  # fmt: skip
     print(f"  planner (stack.update)        {summary_ms(plan)}")
     print(f"  token -> next tick ready      {summary_ms(wait)}  (SITL step + transport)")
-    # The SITL's own work per step, without any transport: physics, world, sensor.
-    sim = Simulation(load_scenario(scenario_path))
+    rest = gap - wait - plan[: len(gap)] if len(plan) >= len(gap) else gap - wait
+    print(f"  rest of the node per step     {summary_ms(rest)}  (incl. being preempted)")
+
+
+def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
+    """Wall time of the SITL's own work for one lockstep period, in-process: physics, world,
+    sensor, autopilot, telemetry encoding and sending, perception publishing."""
+    from bridge.zenoh import SessionConfig, open_session
+    from sitl.node import NodeConfig, SitlNode
+    from sitl.perception_pub import attach_to_node
+    from sitl.scenario import load_scenario
+
+    node = SitlNode(load_scenario(scenario_path), NodeConfig(instance=INSTANCE, lockstep=True,
+                                                             gcs_port=GCS_PORT))  # fmt: skip
+    session = open_session(SessionConfig(listen=(ZENOH,)))
+    publisher = attach_to_node(node, session, f"v{INSTANCE}")
     samples = []
-    for _ in range(200):
-        t0 = time.perf_counter()
-        sim.advance(None, 100_000)
-        samples.append(time.perf_counter() - t0)
-    compute = np.median(samples)
-    node_side = gap - wait - plan[: len(gap)] if len(plan) >= len(gap) else gap - wait
-    overhead = wait - compute
-    print(f"  SITL compute per step         median {compute * 1e3:7.3f} ms (in-process)")
-    print(f"  transport overhead per step   {summary_ms(overhead)}  (token->tick - compute)")
-    print(f"  rest of the node per step     {summary_ms(node_side)}  (link, guard, OS scheduling)")
+    try:
+        for _ in range(20):  # warm-up
+            node._advance_to(node.sim.time_us + 100_000)
+        for _ in range(300):
+            t0 = time.perf_counter()
+            node._advance_to(node.sim.time_us + 100_000)
+            node._send_due(force=("LOCAL_POSITION_NED", "ATTITUDE", "ODOMETRY"))
+            samples.append(time.perf_counter() - t0)
+    finally:
+        publisher.close()
+        session.close()
+        node.close()
+    return np.asarray(samples)
+
+
+def bench_transport(scenario_path: Path) -> None:
+    """A null autonomy (answers each time at once, plans nothing) against the SITL process:
+    per step = SITL work + transport; minus the SITL's in-process work = transport."""
+    from autonomy.link.base import Setpoint
+    from autonomy.link.mavlink import MavlinkLink
+    from autonomy.link.perception import PerceptionFeed
+    from bridge.zenoh import SessionConfig, open_session
+
+    work = _sitl_work_per_step(scenario_path)
+    link = MavlinkLink(f"udpin://127.0.0.1:{14540 + INSTANCE}")
+    session = open_session(SessionConfig(connect=(ZENOH,)))
+    feed = PerceptionFeed()
+    handles = feed.subscribe(session, f"v{INSTANCE}")
+    sitl = _sitl(scenario_path, "--lockstep", "--lockstep-timeout", "10")
+    steps = []
+    try:
+        link.connect(60.0)
+        time.sleep(0.5)  # let the perception subscription connect
+        answered, t_prev = -1, None
+        deadline = time.monotonic() + 4.0
+        while time.monotonic() < deadline and len(steps) < 400:
+            link.poll(0.05)
+            state, frame = link.state(), feed.latest()
+            if state is None or state.time_ms == answered or state.time_ms % 100:
+                continue  # only the step boundaries (the 30 Hz stream samples in between)
+            if frame is None or round(frame.stamp * 1000) < state.time_ms:
+                feed.wait_newer(state.time - 1e-4, 0.05)
+            now = time.perf_counter()
+            if t_prev is not None:
+                steps.append(now - t_prev)
+            t_prev, answered = now, state.time_ms
+            link.send_setpoint(Setpoint(answered, velocity=(0.0, 0.0, 0.0)))
+    finally:
+        _stop(sitl)
+        for h in handles:
+            h.close()
+        session.close()
+        link.close()
+    step = np.asarray(steps[20:])
+    print(f"null autonomy in lockstep: wall per step {summary_ms(step)}  ->  "
+          f"{0.1 / np.median(step):.0f}x real time")  # fmt: skip
+    print(f"  SITL work per step (in-process)  {summary_ms(work)}")
+    overhead = (np.median(step) - np.median(work)) * 1e3
+    print(f"  transport overhead per step      median {overhead:.3f} ms"
+          "  (MAVLink + Zenoh + wake-ups, both ways)")  # fmt: skip
 
 
 def bench_round_trips() -> None:
@@ -253,6 +315,7 @@ def main() -> None:
         path = Path(tmp) / "default.yaml"
         path.write_text(yaml.safe_dump(scenario_to_dict(default_scenario())))
         bench_lockstep_flight(path)
+        bench_transport(path)
         bench_round_trips()
         bench_real_time(path)
 
