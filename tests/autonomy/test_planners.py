@@ -115,3 +115,27 @@ def test_trajectories_stay_within_the_limits(name):
     )
     acc = np.linalg.norm(result.trajectory.accelerations, axis=1)
     assert acc.max() <= 3.0 * 1.3
+
+
+def test_escape_manoeuvres_respect_the_limits_and_stop():
+    from autonomy.planners.local_primitives import escape_manoeuvres
+
+    dirs = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+    t, p, v, a = escape_manoeuvres(
+        np.array([5.0, 5.0]), np.array([3.0, 0.0]), dirs, np.array([0.6, 1.2]), LIMITS
+    )
+    speed = np.linalg.norm(v, axis=2)
+    assert speed.max() <= LIMITS.v_max + 1e-9
+    assert np.linalg.norm(a, axis=2).max() <= LIMITS.a_max + 1e-6
+    assert np.allclose(speed[:, -1], 0.0)
+    assert p[1, -1, 1] > 5.5  # the +y escape got out sideways
+
+
+def test_local_primitives_dodge_a_fast_obstacle_from_the_side():
+    # An obstacle at 6 m/s crosses the line x = 20 just when the unaware vehicle gets there.
+    free = fly(make_planner("local_primitives", LIMITS), (12.0, 10.0), (40.0, 10.0), steps=60)
+    t_cross = 0.1 * int(np.argmax(free.path[:, 0] >= 20.0))
+    obstacles = ([[20.0, 10.0 + 6.0 * t_cross]], [[0.0, -6.0]], [1.0])
+    flight = fly(make_planner("local_primitives", LIMITS), (12.0, 10.0), (40.0, 10.0), obstacles)
+    assert flight.min_gap > 0.0
+    assert flight.reached
