@@ -22,8 +22,8 @@ from sitl.control import Setpoint
 Vec3 = tuple[float, float, float]
 NAN = math.nan
 ALT_ACCEPT = 0.3  # m, vertical acceptance for takeoff and RTL legs (PX4: NAV_MC_ALT_RAD)
-TAKEOFF_DECEL = 1.0  # m/s^2, slow-down of the climb target before the takeoff altitude
-TAKEOFF_LEAD = 0.3  # m, how far the climb target may lead the vehicle
+TAKEOFF_DECEL = 1.0  # m/s^2, slow-down of the climb before the takeoff altitude
+TAKEOFF_HOLD_BAND = 0.05  # m below the takeoff altitude where the position hold takes over
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,6 @@ class Takeoff:
     def __init__(self, start: Vec3, yaw: float, altitude: float) -> None:
         self.start, self.yaw = start, yaw
         self.target_z = -altitude
-        self.z_sp = min(start[2], 0.0)
 
     @property
     def target(self) -> Vec3:
@@ -63,19 +62,19 @@ class Takeoff:
     def step(self, i: NavInput, dt: float) -> NavOutput:
         if not i.can_climb:
             return NavOutput(None)
-        # The climb target moves up at MPC_TKO_SPEED, slowing down before the top so the
-        # vehicle arrives without overshoot, and never runs far ahead of the vehicle.
-        remaining = self.z_sp - self.target_z
-        speed = min(i.params.MPC_TKO_SPEED, math.sqrt(2.0 * TAKEOFF_DECEL * max(remaining, 0.0)))
-        self.z_sp = max(self.z_sp - speed * dt, self.target_z, i.position[2] - TAKEOFF_LEAD)
-        climbing = self.z_sp > self.target_z
-        sp = Setpoint(
-            position=(self.start[0], self.start[1], self.z_sp),
-            velocity=(NAN, NAN, -speed if climbing else 0.0),
-            yaw=self.yaw,
-        )
-        done = not climbing and abs(i.position[2] - self.target_z) < ALT_ACCEPT
-        return NavOutput(sp, done)
+        # Climb at MPC_TKO_SPEED in velocity control, slowing down on a constant deceleration
+        # towards the takeoff altitude, then hold it: no position lag to overshoot with.
+        remaining = i.position[2] - self.target_z
+        if remaining > TAKEOFF_HOLD_BAND:
+            speed = min(i.params.MPC_TKO_SPEED, math.sqrt(2.0 * TAKEOFF_DECEL * remaining))
+            sp = Setpoint(
+                position=(self.start[0], self.start[1], NAN),
+                velocity=(NAN, NAN, -speed),
+                yaw=self.yaw,
+            )
+            return NavOutput(sp)
+        done = abs(remaining) < ALT_ACCEPT
+        return NavOutput(_hold(self.target, self.yaw), done)
 
 
 class Loiter:
