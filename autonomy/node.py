@@ -476,6 +476,10 @@ class StackBrain(Brain):
             gaze_limits=replace(base.gaze_limits, max_yaw_rate=limits.max_yaw_rate),
         )
         self.stack = AvoidanceStack(config)
+        wanted, have = self.stack.sensor_fov_deg, self.scenario.sensor.fov_deg
+        if abs(wanted - have) > 1e-6:  # the sensor is the vehicle's, not ours to change
+            print(f"fly: warning: gaze {self.gaze} expects a {wanted:g} deg sensor, the scenario "
+                  f"has {have:g} deg (set sensor.fov_deg)", flush=True)  # fmt: skip
 
     def update(self, state: VehicleState, perception: Perception | None) -> Decision:
         from autonomy.stack import Estimate
