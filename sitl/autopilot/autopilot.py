@@ -17,6 +17,7 @@ from sitl.autopilot import ftp
 from sitl.autopilot.commander import Commander
 from sitl.autopilot.commands import handle_command, handle_set_mode
 from sitl.autopilot.geo import Home
+from sitl.autopilot.manual import Sticks
 from sitl.autopilot.mission import MissionStore
 from sitl.autopilot.offboard import OffboardInput
 from sitl.autopilot.params import AutopilotParams, ParamStore
@@ -113,6 +114,12 @@ class Autopilot:
                 self.offboard.receive(msg, self._time_us / 1e6, s.position, s.yaw)
                 if self.on_offboard_setpoint is not None:
                     self.on_offboard_setpoint(msg)
+            return []
+        if kind == "MANUAL_CONTROL":
+            if msg.target in (0, self.system_id):
+                sticks = Sticks.from_message(msg, self._time_us / 1e6)
+                if sticks is not None:
+                    self.commander.sticks = sticks
             return []
         if kind == "SET_ATTITUDE_TARGET":
             if msg.target_system in (0, self.system_id):

@@ -19,6 +19,7 @@ from sitl.autopilot import modes
 from sitl.autopilot.failsafe import FailsafeAction, FailsafeEvent, FailsafeInputs, check_failsafes
 from sitl.autopilot.geo import Home
 from sitl.autopilot.landing import LandDetector, LandEvent
+from sitl.autopilot.manual import PositionMode, StickLimits, Sticks
 from sitl.autopilot.mission import MissionStore
 from sitl.autopilot.modes import FlightMode
 from sitl.autopilot.navigator import (
@@ -33,6 +34,7 @@ from sitl.autopilot.navigator import (
 from sitl.autopilot.offboard import OffboardInput
 from sitl.autopilot.params import AutopilotParams, ParamStore
 from sitl.control import Setpoint
+from sitl.params import McParams
 from sitl.vehicle import VehicleState
 
 BOOT_TIME = 0.5  # s of simulation time before the estimator reports healthy
@@ -107,6 +109,7 @@ class Commander:
         self._nav_mode: FlightMode | None = None
         self._nav_version = -1
         self.last_gcs_heartbeat: float | None = None
+        self.sticks: Sticks | None = None  # newest MANUAL_CONTROL
         self.target = Setpoint()
         self._takeoff_alt: float | None = None
 
@@ -330,9 +333,22 @@ class Commander:
             can_climb=self.now - self._armed_at >= self.ap.COM_SPOOLUP_TIME,
             params=self.ap,
         )
+        if isinstance(self._nav, PositionMode):
+            self._feed_sticks(self._nav)
         out: NavOutput = self._nav.step(nav_in, dt)
         self._after_step(mode, out, state)
         return out.setpoint
+
+    def _feed_sticks(self, nav: PositionMode) -> None:
+        ap, mc = self.ap, self.params.group(McParams)
+        s = self.sticks
+        nav.sticks = s if s is not None and self.now - s.stamp <= ap.COM_RC_LOSS_T else None
+        nav.limits = StickLimits(
+            min(ap.MPC_VEL_MANUAL, mc.MPC_XY_VEL_MAX),
+            mc.MPC_Z_VEL_MAX_UP,
+            mc.MPC_Z_VEL_MAX_DN,
+            math.radians(ap.MPC_MAN_Y_MAX),
+        )
 
     def _enter(self, mode: FlightMode, state: VehicleState) -> None:
         p, yaw = state.position, state.yaw
@@ -353,7 +369,9 @@ class Commander:
         elif mode == modes.MISSION:
             self._nav = Mission(self.mission.mission, self.mission.current_seq, self.home)
             self._nav_version = self.mission.version
-        else:  # LOITER, POSCTL without sticks: hold here
+        elif mode == modes.POSCTL:
+            self._nav = PositionMode()
+        else:  # LOITER
             self._nav = Loiter(p, yaw)
 
     def _after_step(self, mode: FlightMode, out: NavOutput, state: VehicleState) -> None:

@@ -48,6 +48,9 @@ class AutopilotParams:
     MIS_TAKEOFF_ALT: float = bounded(2.5, gt=0)  # m above home for NAV_TAKEOFF without altitude
     MPC_TKO_SPEED: float = bounded(1.5, gt=0)  # m/s climb in AUTO.TAKEOFF
     MPC_LAND_SPEED: float = bounded(0.7, gt=0)  # m/s descent in AUTO.LAND
+    MPC_VEL_MANUAL: float = bounded(10.0, gt=0)  # m/s horizontal speed at full stick (POSCTL)
+    MPC_MAN_Y_MAX: float = bounded(150.0, gt=0)  # deg/s yaw rate at full stick (POSCTL)
+    COM_RC_LOSS_T: float = bounded(0.5, gt=0)  # s without MANUAL_CONTROL before sticks are lost
     RTL_RETURN_ALT: float = 60.0  # m above home while returning
     RTL_DESCEND_ALT: float = 30.0  # m above home before the final descent
     RTL_LAND_DELAY: float = 0.0  # s hovering above home before landing (< 0: stay)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from ap_harness import Harness
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -190,3 +191,31 @@ def test_set_attitude_target_thrust_and_tilt(harness: Harness) -> None:
         h.send(climb)
         h.run(0.1)
     assert h.state.velocity[2] < -0.5  # more than hover thrust: climbing
+
+
+def test_posctl_flies_manual_control_sticks(harness: Harness) -> None:
+    h = harness
+    h.ap.params.set("MPC_VEL_MANUAL", 3.0)
+
+    def sticks(x: int, y: int, z: int, r: int, seconds: float) -> None:
+        for _ in range(round(seconds / 0.1)):
+            h.send(mavlink.MAVLink_manual_control_message(1, x, y, z, r, 0))
+            h.run(0.1)
+
+    h.run(BOOT_TIME + 0.1)
+    assert h.set_mode(3) == ACCEPTED
+    assert h.command(ARM, 1) == ACCEPTED
+    sticks(0, 0, 500, 0, 1.0)
+    assert h.ap.commander.landed  # centred throttle: stays on the ground
+    sticks(0, 0, 1000, 0, 1.5)  # full throttle: climb
+    assert not h.ap.commander.landed and h.state.velocity[2] < -1.5
+    sticks(0, 0, 500, 0, 2.0)  # centred: position lock
+    z = h.state.position[2]
+    sticks(1000, 0, 500, 0, 3.0)  # full forward: MPC_VEL_MANUAL north (heading 0)
+    assert h.state.velocity[0] == pytest.approx(3.0, abs=0.2)
+    assert abs(h.state.position[2] - z) < 0.2
+    sticks(0, 0, 500, 0, 3.0)
+    held = h.state.position
+    h.run(2.0)  # sticks lost (COM_RC_LOSS_T): hold
+    assert math.dist(held, h.state.position) < 0.2
+    assert h.ap.commander.mode == modes.POSCTL
