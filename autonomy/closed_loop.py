@@ -17,7 +17,7 @@ from typing import Literal
 
 import numpy as np
 
-from autonomy.stack import AvoidanceStack, Estimate, StackConfig
+from autonomy.stack import AvoidanceStack, Command, Estimate, StackConfig
 from sitl.control import Setpoint
 from sitl.params import McParams
 from sitl.scenario import Scenario
@@ -71,9 +71,46 @@ class _Kinematic:
     def __init__(self, start: np.ndarray, yaw: float) -> None:
         self.p, self.v, self.a, self.yaw = start.copy(), np.zeros(2), np.zeros(2), yaw
 
-    def fly(self, command_sample: tuple[np.ndarray, ...], yaw: float) -> None:
-        self.p, self.v, self.a = (np.array(x, dtype=np.float64) for x in command_sample)
-        self.yaw = yaw
+    def estimate(self, t: float) -> Estimate:
+        return Estimate(t, self.p, self.v, self.a, self.yaw)
+
+    def fly(self, command: Command, t: float, dt: float) -> None:
+        self.p, self.v, self.a = command.setpoint(t + dt)
+        self.yaw = command.yaw
+
+
+class _Physics:
+    """The sitl multirotor and its PX4-like controller, flown by offboard setpoints."""
+
+    def __init__(self, scenario: Scenario, start: np.ndarray, yaw: float) -> None:
+        self.start, self.altitude = start, scenario.vehicle.altitude
+        self.vehicle = Vehicle(
+            mc=_mc_params(scenario), position=(0.0, 0.0, -self.altitude), yaw=yaw
+        )
+        self.vehicle.arm()
+
+    def estimate(self, t: float) -> Estimate:
+        s = self.vehicle.state
+        return Estimate(
+            t,
+            self.start + np.asarray(s.position[:2]),
+            np.asarray(s.velocity[:2]),
+            np.asarray(s.acceleration[:2]),
+            s.yaw,
+        )
+
+    def fly(self, command: Command, t: float, dt: float) -> None:
+        # The plan's state now, in local NED: the controller extrapolates it over the cycle.
+        p, v, a = command.setpoint(t)
+        north_east = p - self.start
+        setpoint = Setpoint(
+            position=(north_east[0], north_east[1], -self.altitude),
+            velocity=(v[0], v[1], 0.0),
+            acceleration=(a[0], a[1], 0.0),
+            yaw=command.yaw,
+            yaw_rate=command.yaw_rate,
+        )
+        self.vehicle.step(setpoint, dt)
 
 
 def _mc_params(scenario: Scenario) -> McParams:
@@ -101,62 +138,25 @@ def run_closed_loop(
     dt, radius = scenario.run.dt, scenario.vehicle.radius
     start = np.asarray(scenario.vehicle.start, dtype=np.float64)
     goal = np.asarray(scenario.vehicle.goal, dtype=np.float64)
-    altitude = scenario.vehicle.altitude
     yaw0 = math.atan2(goal[1] - start[1], goal[0] - start[0])
-    body: Vehicle | _Kinematic
-    if vehicle == "physics":
-        body = Vehicle(mc=_mc_params(scenario), position=(0.0, 0.0, -altitude), yaw=yaw0)
-        body.arm()
-    else:
-        body = _Kinematic(start, yaw0)
-
-    def estimate(t: float) -> Estimate:
-        if isinstance(body, _Kinematic):
-            return Estimate(t, body.p, body.v, body.a, body.yaw)
-        s = body.state
-        return Estimate(
-            t,
-            start + np.asarray(s.position[:2]),
-            np.asarray(s.velocity[:2]),
-            np.asarray(s.acceleration[:2]),
-            s.yaw,
-        )
-
-    times, xs, ys, yaws = [], [], [], []
+    body = _Physics(scenario, start, yaw0) if vehicle == "physics" else _Kinematic(start, yaw0)
+    rows: list[tuple[float, float, float, float]] = []  # t, x, y, yaw
     outcome: Outcome = "timeout"
     min_gap, no_plan = np.inf, 0
-    steps = round(scenario.run.timeout / dt)
-    est = estimate(0.0)
-    for k in range(steps):
+    est = body.estimate(0.0)
+    for k in range(round(scenario.run.timeout / dt)):
         t = k * dt
-        times.append(t), xs.append(est.position[0]), ys.append(est.position[1])
-        yaws.append(est.yaw)
+        rows.append((t, est.position[0], est.position[1], est.yaw))
         xy = (float(est.position[0]), float(est.position[1]))
         scan = sensor.scan(world, xy, est.yaw, stamp=t)
-        detections = sensor.detect(world, rng)
-        command = stack.update(est, scan, detections, t)
+        command = stack.update(est, scan, sensor.detect(world, rng), t)
         no_plan += command.status != "ok"
         if command.deadlock:
             outcome = "deadlock"
             break
-        # The plan's state now: the controller extrapolates it over the cycle.
-        p, v, a = command.setpoint(t)
-        if isinstance(body, _Kinematic):
-            body.fly(command.setpoint(t + dt), command.yaw)
-        else:
-            north_east = p - start
-            body.step(
-                Setpoint(
-                    position=(north_east[0], north_east[1], -altitude),
-                    velocity=(v[0], v[1], 0.0),
-                    acceleration=(a[0], a[1], 0.0),
-                    yaw=command.yaw,
-                    yaw_rate=command.yaw_rate,
-                ),
-                dt,
-            )
+        body.fly(command, t, dt)
         world.step(dt)
-        est = estimate(t + dt)
+        est = body.estimate(t + dt)
         xy = (float(est.position[0]), float(est.position[1]))
         min_gap = min(min_gap, world.clearance(xy, radius))
         hit = world.check_collision(xy, radius)
@@ -164,9 +164,10 @@ def run_closed_loop(
             outcome = "static_collision" if hit.kind == "static" else "dynamic_collision"
         elif np.linalg.norm(est.position - goal) <= scenario.run.goal_tolerance:
             outcome = "success"
-        if hit is not None or outcome == "success":
-            times.append(t + dt), xs.append(xy[0]), ys.append(xy[1]), yaws.append(est.yaw)
+        if outcome != "timeout":
+            rows.append((t + dt, xy[0], xy[1], est.yaw))
             break
-    path = np.column_stack((times, xs, ys))
+    table = np.asarray(rows)
+    path = table[:, :3]
     length = float(np.linalg.norm(np.diff(path[:, 1:], axis=0), axis=1).sum())
-    return FlightResult(outcome, times[-1], path, np.asarray(yaws), min_gap, length, no_plan)
+    return FlightResult(outcome, float(path[-1, 0]), path, table[:, 3], min_gap, length, no_plan)
