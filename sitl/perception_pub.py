@@ -172,9 +172,13 @@ class PerceptionPublisher:
     def publish(self, frame: Frame) -> None:
         # Truth first: by the time a subscriber holds the whole perception frame, the truth of
         # that instant is already out (the recorder and the batch runner rely on it).
-        self._truth.put(frame.truth)
-        self._detections.put(frame.detections)
-        self._scan.put(frame.scan)
+        for publisher, message in (
+            (self._truth, frame.truth),
+            (self._detections, frame.detections),
+            (self._scan, frame.scan),
+        ):
+            if publisher.matched():  # encoding is most of the cost: only for listeners
+                publisher.put(message)  # type: ignore[attr-defined]
         self.frames += 1
 
     def on_step_info(self, info: Any, world: World, sensor: RaySensor) -> Frame | None:
