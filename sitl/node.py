@@ -60,6 +60,7 @@ class NodeStats:
     chunks: int = 0
     collisions: int = 0
     handler_errors: int = 0
+    listener_errors: int = 0
 
 
 class SitlNode:
@@ -211,7 +212,14 @@ class SitlNode:
             if self.sim.scenario.run.on_collision == "crash":
                 self.autopilot.commander.crash("Vehicle crashed")
         for listener in self._listeners:
-            listener(info)
+            try:
+                listener(info)
+            except Exception as exc:  # a failing publisher must not take the autopilot down
+                self.stats.listener_errors += 1
+                if self.stats.listener_errors <= 10:
+                    print(
+                        f"swerve sitl: step listener failed: {exc!r}", file=sys.stderr, flush=True
+                    )
 
     def _send_due(self, force: tuple[str, ...] = ()) -> None:
         for i, link in enumerate(self.links):
