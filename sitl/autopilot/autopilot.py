@@ -64,6 +64,7 @@ class Autopilot:
         self.streams = [StreamSchedule(rates) for rates in link_rates]
         self._time_us = 0
         self._frame: TelemetryFrame | None = None
+        self._built: dict[str, Any] = {}  # messages built for the current frame
         self.on_offboard_setpoint: Any = None  # hook: (msg) -> None, for the lockstep clock
 
     # -- identity and time ----------------------------------------------------------------
@@ -77,7 +78,11 @@ class Autopilot:
     def set_time(self, time_us: int) -> None:
         if time_us != self._time_us:
             self._time_us = time_us
-            self._frame = None
+            self._invalidate()
+
+    def _invalidate(self) -> None:
+        self._frame = None
+        self._built.clear()
 
     def _param_changed(self, group: Any) -> None:
         if isinstance(group, SihParams):
@@ -91,13 +96,14 @@ class Autopilot:
         self.commander.reset()
         self._time_us = 0
         self._frame = None
+        self._built.clear()
         for s in self.streams:
             s.reset(0)
 
     # -- the control tick -----------------------------------------------------------------
     def update(self, dt: float) -> Any:
         """Run the commander at the current time; returns the Setpoint (or None) to fly."""
-        self._frame = None
+        self._invalidate()
         return self.commander.update(self._time_us / 1e6, dt)
 
     # -- incoming -------------------------------------------------------------------------
@@ -128,6 +134,7 @@ class Autopilot:
                 if self.on_offboard_setpoint is not None:
                     self.on_offboard_setpoint(msg)
             return []
+        self._invalidate()  # the message may change what telemetry says
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
             return handle_command(self, msg, self.streams[link])
         if kind == "SET_MODE":
@@ -173,7 +180,14 @@ class Autopilot:
         if not names:
             return []
         f = self.frame()
-        return [BUILDERS[name](f) for name in names]
+        built = self._built
+        out = []
+        for name in names:  # a message due on both links at once is built once
+            msg = built.get(name)
+            if msg is None:
+                msg = built[name] = BUILDERS[name](f)
+            out.append(msg)
+        return out
 
     def next_due_us(self) -> int | None:
         times = [t for s in self.streams if (t := s.next_due_us()) is not None]
