@@ -219,3 +219,25 @@ def test_posctl_flies_manual_control_sticks(harness: Harness) -> None:
     h.run(2.0)  # sticks lost (COM_RC_LOSS_T): hold
     assert math.dist(held, h.state.position) < 0.2
     assert h.ap.commander.mode == modes.POSCTL
+
+
+def test_ping_timesync_and_message_intervals(harness: Harness) -> None:
+    h = harness
+    h.run(0.2)
+    (pong,) = h.send(mavlink.MAVLink_ping_message(123456, 7, 0, 0))
+    assert (pong.time_usec, pong.seq, pong.target_system, pong.target_component) == (
+        123456,
+        7,
+        255,
+        190,
+    )
+    (ts,) = h.send(mavlink.MAVLink_timesync_message(0, 42))
+    assert ts.ts1 == 42 and ts.tc1 == h.sim.time_us * 1000  # simulation time, in ns
+    assert h.send(mavlink.MAVLink_timesync_message(5, 42)) == []  # a reply, not a request
+    get = mavlink.MAV_CMD_GET_MESSAGE_INTERVAL
+    replies = h.send(mavlink.MAVLink_command_long_message(1, 1, get, 0, 32, 0, 0, 0, 0, 0, 0))
+    assert replies[0].get_type() == "MESSAGE_INTERVAL" and replies[0].interval_us == 33333
+    home = mavlink.MAV_CMD_REQUEST_MESSAGE
+    replies = h.send(mavlink.MAVLink_command_long_message(1, 1, home, 0, 242, 0, 0, 0, 0, 0, 0))
+    assert [r.get_type() for r in replies] == ["HOME_POSITION", "COMMAND_ACK"]
+    assert replies[0].latitude == 473977420
