@@ -159,32 +159,33 @@ def test_unreachable_or_wrong_endpoints_give_one_line_errors() -> None:
         assert not any("Traceback" in line for line in proc.lines)
 
 
-def test_refuses_an_autopilot_that_is_not_px4() -> None:
+@pytest.mark.parametrize(
+    ("autopilot", "health", "needle"),
+    [(3, 0x20, "not a PX4 multicopter"), (12, 0x0, "no healthy local position")],
+    ids=["ardupilot", "px4-without-position"],
+)
+def test_refuses_a_wrong_or_unhealthy_autopilot(autopilot: int, health: int, needle: str) -> None:
     from pymavlink.dialects.v20 import common as mavlink
 
     fly = Process.start(
-        "fly",
-        "--connect",
-        "udpin://127.0.0.1:14569",
-        "--timeout",
-        "5",
-        "--zenoh",
-        ZENOH.format(17529),
-    )
+        "fly", "--connect", "udpin://127.0.0.1:14569", "--timeout", "1",
+        "--zenoh", ZENOH.format(17529),
+    )  # fmt: skip
     fly.wait_line("fly: listening")
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
         deadline = time.monotonic() + 10
         while fly.proc.poll() is None and time.monotonic() < deadline:
             for msg in (
-                mavlink.MAVLink_heartbeat_message(
-                    2, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 1, 0, 3, 3
+                mavlink.MAVLink_heartbeat_message(2, autopilot, 1, 0, 3, 3),
+                mavlink.MAVLink_sys_status_message(
+                    0x20, 0x20, health, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
                 ),
-                mavlink.MAVLink_sys_status_message(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0),
+                mavlink.MAVLink_local_position_ned_message(100, 0, 0, 0, 0, 0, 0),
             ):
                 sock.sendto(msg.pack(mav), ("127.0.0.1", 14569))
             time.sleep(0.05)
     assert fly.proc.wait(5) == 2
     time.sleep(0.2)
     errors = [line for line in fly.lines if line.startswith("swerve:")]
-    assert len(errors) == 1 and "not a PX4 multicopter" in errors[0], fly.lines
+    assert len(errors) == 1 and needle in errors[0], fly.lines
