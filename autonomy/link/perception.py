@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from bridge.schemas.perception import Detections, Scan
 from bridge.schemas.registry import DETECTIONS, SCAN
 
+MAX_UNPAIRED = 16  # half-frames kept while waiting for their other half
+
 
 @dataclass(frozen=True)
 class Perception:
@@ -53,6 +55,8 @@ class PerceptionFeed:
         with self._cond:
             store = self._scans if isinstance(message, Scan) else self._detections
             store[message.stamp] = message
+            while len(store) > MAX_UNPAIRED:  # its partner never came: forget the oldest
+                del store[min(store)]
             stamp = message.stamp
             if stamp in self._scans and stamp in self._detections:
                 if self._latest is None or stamp > self._latest.stamp:

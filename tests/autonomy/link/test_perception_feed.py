@@ -91,3 +91,22 @@ def test_reset_queryable_resets_to_the_given_scenario(sessions) -> None:
     assert replies and replies[0].err is not None
     assert b"map" in replies[0].err.payload.to_bytes()
     publisher.close()
+
+
+def test_half_frames_pair_by_stamp_and_never_pile_up() -> None:
+    from bridge.schemas.perception import Detections, Scan
+
+    feed = PerceptionFeed()
+
+    def scan(t: float) -> Scan:
+        return Scan(stamp=t, origin=(0.0, 0.0), angles=[0.0], ranges=[1.0], hits=[False])
+
+    for k in range(100):  # a driver whose detections got lost
+        feed.push(scan(k * 0.1))
+    assert feed.latest() is None and len(feed._scans) <= 16
+    feed.push(Detections(stamp=9.9))
+    assert feed.latest() is not None and feed.latest().stamp == 9.9  # the pair completed
+    feed.push(Detections(stamp=10.0))
+    feed.push(scan(10.0))
+    assert feed.latest().stamp == 10.0 and feed.frames == 2
+    feed.close()
