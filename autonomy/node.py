@@ -4,14 +4,24 @@ It flies a PX4-style autopilot exactly as it would a real one: heartbeat, health
 first, then arm and take off (or take over in the air), stream setpoints before and while
 requesting OFFBOARD, fly to the goal, hand back to Hold, land or hover.
 
-Lockstep protocol (autonomy side). Perception frames are stamped on the autopilot's clock
-(simulation time on `swerve sitl`). One control tick = one new perception frame stamped `t`
-plus telemetry of time >= `t`; the tick's setpoint is stamped `time_boot_ms = t`. A
-lockstepped simulator advances one step when that stamp equals its current time; between
-ticks the node keeps the stream alive at `stream_hz` with setpoints re-stamped with the last
-tick's time, which a lockstepped simulator does not count and a real autopilot ignores. So
-the same loop streams in real time and steps in lockstep, and it is deterministic there:
-nothing in a tick depends on wall time.
+Lockstep protocol, autonomy side (the SITL side is in `sitl/clock.py`). Everything runs on
+the autopilot's clock: telemetry `time_boot_ms` / ODOMETRY `time_usec`, which `swerve sitl`
+makes simulation time, and perception stamps, which the sensor driver puts on the same clock.
+
+1. A control tick is the first telemetry at least one period (`run.dt`) after the last
+   tick. In flight the tick also waits for the perception frame of that instant (stamped
+   within half a period of it); before OFFBOARD telemetry alone paces the ticks.
+2. Within a tick, commands (arm, takeoff, mode changes) are sent and acknowledged first; the
+   tick's setpoint, stamped `time_boot_ms = t`, goes last. A lockstepped SITL advances one
+   period when the stamp equals its current time, so every command lands at the same
+   simulation time in every run.
+3. Between ticks the stream is kept alive at `stream_hz` with setpoints stamped with the last
+   tick's time: a lockstepped SITL does not count them, a real autopilot ignores stamps.
+4. Until its first heartbeat, a held lockstep SITL is answered with zero-velocity setpoints
+   (see `MavlinkLink.connect`), as MAVSDK streams setpoints before `Offboard.start`.
+
+So the same loop streams in real time and steps in lockstep, and nothing in a lockstep tick
+depends on wall time: the same seed flies the same trajectory, bit for bit.
 """
 
 from __future__ import annotations
@@ -94,7 +104,6 @@ class Decision:
     yaw: float
     yaw_rate: float
     deadlock: bool = False
-    reached: bool = False
 
 
 class Brain:
