@@ -176,6 +176,8 @@ class FlightNode:
 
     def _preflight(self) -> None:
         c = self.config
+        if c.fence is not None and not c.fence.contains(*c.goal):
+            raise SwerveError(f"--goal: outside the geofence {c.fence}, got {c.goal}")
         # The link is bound (or connected) by now; a lockstepped SITL may start after this.
         self.log(
             f"fly: listening on {getattr(self.link, 'url', 'zenoh')}, waiting for the autopilot"
