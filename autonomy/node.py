@@ -509,7 +509,7 @@ class StackBrain(Brain):
         scan = perception.scan if perception else None
         detections = perception.detections if perception else None
         self.command = command = self.stack.update(estimate, scan, detections, t)
-        if self._publisher is not None:
+        if self._publisher is not None and self._publisher.matched():  # a log or a viewer
             self._publish(command, time.perf_counter() - began)
         decision = self.sample(t)
         assert decision is not None
