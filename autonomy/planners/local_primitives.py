@@ -1,10 +1,16 @@
 """Local motion primitives (Algorithm 2 and eq. 9 of the supplementary material).
 
-Temporary targets on a circle of radius 3 m around the vehicle (72 headings), one
-minimum-jerk segment from the current position, velocity and acceleration to each, ranked by
-a heuristic cost; the first one that stays within the limits and is collision-free is flown.
-Replanned every cycle. Each segment is checked together with a braking tail after its end,
-so the vehicle always keeps a way to stop short of what it knows about.
+Temporary targets on a circle of radius 3 m around the vehicle (72 headings, two end
+speeds, two durations), one minimum-jerk segment from the current position, velocity and
+acceleration to each, ranked by a heuristic cost (distance left to the target, turn,
+duration, and a penalty for passing close to a track); the first that stays within the
+limits and is collision-free is flown. Replanned every cycle. Each segment is checked with a
+braking tail after its end, so the vehicle keeps a way to stop short of what it knows about.
+
+Beyond the paper: when no segment is safe, full-acceleration escape manoeuvres are tried
+(jerk-limited segments are too slow to leave a closing gap), and failing those the planner
+reports no plan and flies the statically safe candidate with the widest gap rather than
+braking into the obstacle's path.
 """
 
 from __future__ import annotations
