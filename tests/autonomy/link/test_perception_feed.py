@@ -41,7 +41,8 @@ def test_frames_arrive_paired_and_stamped_at_the_sensor_rate(sessions) -> None:
     feed = PerceptionFeed()
     handles = feed.subscribe(spoke, "v3")
     truth = Latest(spoke, "v3", "sim/truth")
-    assert _wait(publisher._scan.matched)
+    for topic in (publisher._scan, publisher._detections, publisher._truth):
+        assert _wait(topic.matched)  # only matched topics are encoded and sent
     published = []
     dt = world.scenario.run.dt
     for k in range(12):  # physics-rate steps of dt/2: every other one is a sensor instant
