@@ -184,7 +184,7 @@ def available() -> list[str]:
     """Planner names: every module of this package except the shared ones."""
     import autonomy.planners as package
 
-    shared = {"base", "collision", "min_jerk"}
+    shared = {"base", "collision", "escape", "min_jerk"}
     return sorted(m.name for m in pkgutil.iter_modules(package.__path__) if m.name not in shared)
 
 

@@ -6,19 +6,22 @@ manoeuvre time; or the reference code's 0.5 |p - g| + 0.1 |v|). Every primitive 
 against the occupied cells and the constant-velocity predictions of the tracks at the
 absolute time it would be flown. When the search runs out of expansions the best partial
 path (lowest heuristic) is returned. The trajectory is then kept and re-checked every cycle;
-the planner replans only when it becomes unsafe, ends, or the vehicle strays from it.
+the planner replans only when it becomes unsafe, ends, or the vehicle strays from it. When no
+primitive from the current state is safe, it reports no plan and flies a checked escape
+manoeuvre (`escape.py`) rather than braking into a closing obstacle.
 """
 
 from __future__ import annotations
 
 import heapq
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 
 from autonomy.planners.base import Planner, PlannerLimits, PlanRequest, Trajectory, register
 from autonomy.planners.collision import unsafe_samples
+from autonomy.planners.escape import EscapeConfig, choose_escape
 
 
 @dataclass(frozen=True)
@@ -36,6 +39,9 @@ class GlobalPrimitivesConfig:
     replan_remaining: float = 1.0  # replan when less than this is left of a partial path (s)
     max_deviation: float = 1.5  # replan when the vehicle is this far off the plan (m)
     check_horizon: float = float("inf")  # s of constant-velocity track prediction trusted
+    # With no safe primitive from the current state: fly a checked escape manoeuvre (still
+    # reported as no plan) instead of braking into a closing obstacle. None: brake.
+    escape: EscapeConfig | None = field(default_factory=EscapeConfig)
 
 
 def min_time_heuristic(dp: np.ndarray, v: np.ndarray, rho: float) -> np.ndarray:
@@ -116,6 +122,12 @@ class GlobalPrimitives(Planner):
             return kept
         self._current = self._search(req)
         return self._current
+
+    def _fallback(self, req: PlanRequest) -> Trajectory | None:
+        if self.config.escape is None:
+            return None
+        choice = choose_escape(req, self.limits, self.config.escape)
+        return choice.safe or choice.widest
 
     def _search(self, req: PlanRequest) -> Trajectory | None:
         cfg, lim = self.config, self.limits

@@ -22,6 +22,7 @@ import numpy as np
 
 from autonomy.planners.base import Planner, PlannerLimits, PlanRequest, Trajectory, register
 from autonomy.planners.collision import dynamic_gaps, static_hits
+from autonomy.planners.escape import EscapeConfig, choose_escape
 from autonomy.planners.min_jerk import evaluate, quintic_coefficients
 
 
@@ -66,39 +67,6 @@ def _brake_tail(
     v = v_end[:, None, :] + decel * tc
     a = np.where(tau[:, :, None] < t_stop[:, None, None], decel, 0.0)
     return p, v, a
-
-
-def escape_manoeuvres(
-    p0: np.ndarray,
-    v0: np.ndarray,
-    dirs: np.ndarray,
-    durations: np.ndarray,
-    lim: PlannerLimits,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Full acceleration along each heading for each duration (speed capped), then a stop.
-
-    Returns local times (K,) and p, v, a (B, K, 2) with B = headings x durations.
-    """
-    d = np.tile(dirs, (len(durations), 1))
-    hold = np.repeat(durations, len(dirs))
-    k = int(np.ceil((durations.max() + 2 * lim.v_max / lim.a_max) / lim.dt)) + 1
-    t = lim.dt * np.arange(k)
-    p = np.empty((len(d), k, 2))
-    v = np.empty_like(p)
-    p[:, 0], v[:, 0] = p0, v0
-    for i in range(1, k):
-        vel = v[:, i - 1]
-        speed = np.linalg.norm(vel, axis=1, keepdims=True)
-        brake = -vel / np.maximum(speed, 1e-9) * np.minimum(lim.a_max, speed / lim.dt)
-        acc = np.where((t[i - 1] < hold)[:, None], lim.a_max * d, brake)
-        new = vel + acc * lim.dt
-        new_speed = np.linalg.norm(new, axis=1, keepdims=True)
-        new = np.where(new_speed > lim.v_max, new / np.maximum(new_speed, 1e-9) * lim.v_max, new)
-        v[:, i] = new
-        p[:, i] = p[:, i - 1] + 0.5 * (vel + new) * lim.dt
-    a = np.zeros_like(v)
-    a[:, :-1] = np.diff(v, axis=1) / lim.dt
-    return t, p, v, a
 
 
 @register("local_primitives")
@@ -246,32 +214,27 @@ class LocalPrimitives(Planner):
     def _escape(
         self, req: PlanRequest, gap: np.ndarray, static_ok: np.ndarray, first: np.ndarray
     ) -> Trajectory | None:
-        """The best safe full-acceleration escape, if any; else refresh the evasive choice.
+        """The best safe escape manoeuvre, if any; else maybe remember the widest one.
 
-        `gap`, `static_ok` and `first` are the coarse results of the minimum-jerk segments,
-        so the evasive fallback can pick from both families.
+        `gap` and `static_ok` are the coarse results of the minimum-jerk segments, so the
+        evasive fallback picks the widest gap over both families.
         """
-        cfg, lim = self.config, self.limits
+        cfg = self.config
         if not cfg.escape_durations:
             return None
-        t, p, v, a = escape_manoeuvres(
-            req.position, req.velocity, self._dirs, np.asarray(cfg.escape_durations), lim
+        escape = EscapeConfig(
+            headings=cfg.headings,
+            durations=cfg.escape_durations,
+            check_horizon=cfg.check_horizon,
+            clearance_target=cfg.clearance_target,
+            clearance_weight=cfg.clearance_weight,
         )
-        first_e, gap_e, static_e = self._check(req, t, p, v, a)
-        safe = first_e == len(t) - 1
-        if safe.any():
-            end = p[:, -1]
-            cost = np.linalg.norm(end - req.target, axis=1) + cfg.clearance_weight * np.maximum(
-                cfg.clearance_target - gap_e, 0.0
-            )
-            c = int(np.argmin(np.where(safe, cost, np.inf)))
-            return Trajectory(req.time, lim.dt, p[c], v[c], a[c])
-        if cfg.evasive_fallback and cfg.fallback == "widest":
-            score = np.where(static_e, gap_e, -np.inf)
-            c = int(np.argmax(score))
-            best_jerk = np.where(static_ok, gap, -np.inf).max(initial=-np.inf)
-            if np.isfinite(score[c]) and score[c] > best_jerk:
-                self._escape_choice = Trajectory(req.time, lim.dt, p[c], v[c], a[c])
+        choice = choose_escape(req, self.limits, escape)
+        if choice.safe is not None:
+            return choice.safe
+        best_jerk = np.where(static_ok, gap, -np.inf).max(initial=-np.inf)
+        if cfg.evasive_fallback and cfg.fallback == "widest" and choice.widest_gap > best_jerk:
+            self._escape_choice = choice.widest
         return None
 
     def _fallback(self, req: PlanRequest) -> Trajectory | None:

@@ -118,10 +118,10 @@ def test_trajectories_stay_within_the_limits(name):
 
 
 def test_escape_manoeuvres_respect_the_limits_and_stop():
-    from autonomy.planners.local_primitives import escape_manoeuvres
+    from autonomy.planners.escape import escape_manoeuvres
 
     dirs = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
-    t, p, v, a = escape_manoeuvres(
+    _t, p, v, a = escape_manoeuvres(
         np.array([5.0, 5.0]), np.array([3.0, 0.0]), dirs, np.array([0.6, 1.2]), LIMITS
     )
     speed = np.linalg.norm(v, axis=2)
