@@ -9,8 +9,9 @@ the autopilot's clock: telemetry `time_boot_ms` / ODOMETRY `time_usec`, which `s
 makes simulation time, and perception stamps, which the sensor driver puts on the same clock.
 
 1. A control tick is the first telemetry at least one period (`run.dt`) after the last
-   tick. In flight the tick also waits for the perception frame of that instant (stamped
-   within half a period of it); before OFFBOARD telemetry alone paces the ticks.
+   tick. From the last ticks before OFFBOARD on, the tick also waits for the perception
+   frame of that instant (stamped within half a period of it); before that, telemetry alone
+   paces the ticks. A held SITL repeats its current frame, so a late subscriber gets it.
 2. Within a tick, commands (arm, takeoff, mode changes) are sent and acknowledged first; the
    tick's setpoint, stamped `time_boot_ms = t`, goes last. A lockstepped SITL advances one
    period when the stamp equals its current time, so every command lands at the same
@@ -82,6 +83,7 @@ class NodeConfig:
     fence: Fence | None = None
     requested: Limits = field(default_factory=Limits)
     perception_timeout: float = 0.5  # autopilot seconds without a frame -> brake and hold
+    perception_start_timeout: float = 5.0  # wall s for the sensor to come up before OFFBOARD
     connect_timeout: float = 10.0
     health_timeout: float = 10.0
     takeoff_timeout: float = 40.0  # autopilot seconds
@@ -224,12 +226,14 @@ class FlightNode:
             now = time.monotonic()
             if state is not None and state.time >= self._last_tick_time + c.period - TIME_EPS:
                 fresh_since = now if fresh_since is None else fresh_since
-                in_flight = self.feed is not None and self._phase == "fly"
+                in_flight = self.feed is not None and self._phase in ("engage", "fly")
                 if frame is not None and frame.stamp >= state.time - c.period / 2 - TIME_EPS:
                     self._last_stamp = frame.stamp
                     stamp = max(state.time_ms, round(frame.stamp * 1000.0))
                     return _Tick(state, frame if in_flight else None, stamp)
-                if not in_flight or now - fresh_since > frame_wait:
+                # Before OFFBOARD the sensor gets time to come up (a late Zenoh link).
+                patience = c.perception_start_timeout if self._phase == "engage" else frame_wait
+                if not in_flight or now - fresh_since > patience:
                     return _Tick(state, None, state.time_ms)
             if now - self._last_send >= keepalive:
                 self._keepalive(state)
@@ -345,6 +349,8 @@ class FlightNode:
                 raise SwerveError(f"fly: takeoff did not complete in {c.takeoff_timeout:g} s")
             return hold, None
         if self._phase == "engage":
+            if self.feed is not None and tick.perception is None:  # never fly blind
+                return hold, ("perception_lost", "no perception: not engaging OFFBOARD")
             self._engaged += 1
             if self._engaged > c.engage_ticks:  # PX4 wants a setpoint history first
                 self._command(lambda: self.link.set_mode("OFFBOARD"), "OFFBOARD")

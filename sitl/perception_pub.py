@@ -16,6 +16,8 @@ the vehicle and the clock without restarting the process.
 from __future__ import annotations
 
 import math
+import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -33,6 +35,7 @@ from sitl.sensor import RaySensor
 from sitl.world import World
 
 RESET_KEY = "sim/reset"
+REMIND_PERIOD = 0.1  # wall s without a new frame before the last one is sent again
 
 
 @dataclass(frozen=True)
@@ -168,6 +171,22 @@ class PerceptionPublisher:
         self.contacts = ContactTracker()
         self._pending: list[CollisionEvent] = []
         self._next = -math.inf
+        self._last_frame: Frame | None = None
+        self._last_put = 0.0
+
+    def remind(self, quiet: float = REMIND_PERIOD) -> bool:
+        """Send the newest scan and detections again after `quiet` wall seconds without a
+        new frame: a lockstepped world that waits for its autonomy is not silent, so a
+        subscriber that joined late still gets the frame of the current instant. (The truth
+        is not repeated: a log counts each instant once.)"""
+        frame = self._last_frame
+        if frame is None or time.monotonic() - self._last_put < quiet:
+            return False
+        for publisher, message in ((self._detections, frame.detections), (self._scan, frame.scan)):
+            if publisher.matched():
+                publisher.put(message)  # type: ignore[attr-defined]
+        self._last_put = time.monotonic()
+        return True
 
     def publish(self, frame: Frame) -> None:
         # Truth first: by the time a subscriber holds the whole perception frame, the truth of
@@ -180,6 +199,7 @@ class PerceptionPublisher:
             if publisher.matched():  # encoding is most of the cost: only for listeners
                 publisher.put(message)  # type: ignore[attr-defined]
         self.frames += 1
+        self._last_frame, self._last_put = frame, time.monotonic()
 
     def on_step_info(self, info: Any, world: World, sensor: RaySensor) -> Frame | None:
         """SITL step listener (`sitl.simulation.StepInfo`): publish when a scan was taken."""
@@ -273,7 +293,6 @@ def attach_to_node(node: Any, session: Any, vehicle: str) -> PerceptionPublisher
     The reset runs on the node's loop thread (`call_soon`); the query is answered once it
     has happened, so a batch runner's next trial starts from the new scenario.
     """
-    import threading
 
     sim = node.sim
     publisher = PerceptionPublisher(session, vehicle, sim.scenario)
@@ -305,8 +324,18 @@ class PerceptionService:
         self.session = open_session(SessionConfig(listen=(listen,), router=router))
         self.endpoint = router or listen
         self.publisher = attach_to_node(node, self.session, vehicle_name(instance))
+        self._stop = threading.Event()
+        self._reminder = threading.Thread(target=self._remind, name="perception-remind")
+        self._reminder.daemon = True
+        self._reminder.start()
+
+    def _remind(self) -> None:
+        while not self._stop.wait(REMIND_PERIOD / 2):
+            self.publisher.remind()
 
     def close(self) -> None:
+        self._stop.set()
+        self._reminder.join(1.0)
         self.publisher.close()
         self.session.close()
 
@@ -328,7 +357,6 @@ def run_follow(
     first message on), so the frames pair with the telemetry `swerve fly` reads from it.
     """
     import signal
-    import threading
 
     from bridge.mavlink import open_connection, wait_heartbeat
     from bridge.zenoh import SessionConfig, default_endpoint, open_session, vehicle_name

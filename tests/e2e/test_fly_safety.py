@@ -101,15 +101,69 @@ def test_operator_mode_change_is_respected_and_a_second_fly_takes_over(tmp_path)
         flight.close()
 
 
-def test_lost_perception_brakes_and_holds(tmp_path) -> None:
+def test_no_perception_means_no_offboard(tmp_path) -> None:
     # The autonomy listens for perception where nothing publishes: it takes off (no sensor
-    # needed on the ground), enters OFFBOARD, notices the silence and hands back to Hold.
+    # needed for that), then will not enter OFFBOARD blind and stays in Hold.
     flight = _Flight(_scenario(tmp_path), zenoh_for_fly="tcp/127.0.0.1:17598")
     try:
         fly = flight.fly("--timeout", "60", "--hover")
         assert fly.proc.wait(60) == 3, fly.lines[-10:]
         assert any("outcome=perception_lost" in line for line in fly.lines), fly.lines
+        assert not any("OFFBOARD at" in line for line in fly.lines)
         flight.wait_mode(HOLD_MODE, timeout=15)
         assert flight.truth.messages[-1].vehicle.altitude > 2.0
     finally:
+        flight.close()
+
+
+RELAY = """
+import sys, time
+from bridge.zenoh import SessionConfig, open_session
+source, target, hub, listen = sys.argv[1:5]
+session = open_session(SessionConfig(listen=(listen,), connect=(hub,)))
+pubs = {k: session.declare_publisher(f"swerve/{target}/perception/{k}")
+        for k in ("scan", "detections")}
+def relay(sample):
+    pubs[str(sample.key_expr).rsplit("/", 1)[1]].put(sample.payload.to_bytes())
+sub = session.declare_subscriber(f"swerve/{source}/perception/*", relay)
+print("relay: up", flush=True)
+while True:
+    time.sleep(1)
+"""
+
+
+def test_perception_lost_in_flight_brakes_and_holds(tmp_path) -> None:
+    # The sensor driver is a relay process (v24 -> v91) that dies mid-flight.
+    import subprocess
+    import sys
+
+    from fly_support import ENV, ROOT
+
+    relay = subprocess.Popen(
+        [sys.executable, "-c", RELAY, f"v{INSTANCE}", "v91", ZENOH, "tcp/127.0.0.1:17597"],
+        cwd=ROOT, env=ENV, stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    flight = _Flight(_scenario(tmp_path), zenoh_for_fly="tcp/127.0.0.1:17597")
+    try:
+        assert relay.stdout is not None and relay.stdout.readline().startswith("relay: up")
+        fly = Process.start(
+            "fly", "--connect", f"udpin://127.0.0.1:{14540 + INSTANCE}", "--instance", "91",
+            "--scenario", str(flight.path), "--zenoh", "tcp/127.0.0.1:17597", "--hover",
+            "--timeout", "60",
+        )  # fmt: skip
+        fly.wait_line("fly: listening")
+        flight.sitl = Process.start(
+            *sitl_args(flight.path, INSTANCE, ZENOH, GCS_PORT, "--lockstep",
+                       "--lockstep-timeout", "1")
+        )  # fmt: skip
+        fly.wait_line("fly: OFFBOARD", timeout=60)
+        flight.wait_away(4.0)
+        relay.kill()
+        assert fly.proc.wait(30) == 3, fly.lines[-10:]
+        assert any("outcome=perception_lost" in line for line in fly.lines), fly.lines
+        _, _, armed = flight.wait_mode(HOLD_MODE, timeout=15)
+        assert armed and flight.truth.messages[-1].vehicle.altitude > 2.0
+    finally:
+        relay.kill()
+        relay.wait(5)
         flight.close()
