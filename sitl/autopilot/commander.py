@@ -280,6 +280,8 @@ class Commander:
             self.say("Landing detected")
 
     def _check_failsafes(self) -> None:
+        if not self.armed and self.failsafe is None:
+            return  # failsafes only act on an armed vehicle
         ap = self.ap
         event = check_failsafes(
             FailsafeInputs(

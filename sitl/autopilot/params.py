@@ -95,6 +95,7 @@ class ParamStore:
         on_change: Callable[[Any], None] | None = None,
     ) -> None:
         self._groups = list(groups)
+        self._group_index = {type(g): i for i, g in enumerate(self._groups)}
         self._on_change = on_change
         infos: dict[str, ParamInfo] = {}
         self._fields: dict[str, Field] = {}
@@ -120,10 +121,7 @@ class ParamStore:
 
     def group(self, cls: type) -> Any:
         """The current value of the group of the given dataclass type."""
-        for group in self._groups:
-            if isinstance(group, cls):
-                return group
-        raise KeyError(cls.__name__)
+        return self._groups[self._group_index[cls]]
 
     def info(self, name: str) -> ParamInfo:
         return self._infos[name]
