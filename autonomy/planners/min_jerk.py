@@ -30,21 +30,23 @@ def quintic_coefficients(
     return np.stack((p0, v0, 0.5 * a0, c3, c4, c5), axis=1)
 
 
-def _horner(coefficients: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """sum_n c[:, n] t^n for coefficients (B, N, 2) at times t (B, K, 1)."""
-    out = np.broadcast_to(coefficients[:, -1, None, :], (*t.shape[:2], 2)).copy()
-    for n in range(coefficients.shape[1] - 2, -1, -1):
-        out *= t
-        out += coefficients[:, n, None, :]
-    return out
-
-
 _DV = np.arange(1, 6, dtype=np.float64)[None, :, None]  # d/dt of t^n: n t^(n-1)
 _DA = (np.arange(2, 6) * np.arange(1, 5)).astype(np.float64)[None, :, None]
 
 
 def evaluate(coefficients: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Position, velocity, acceleration (B, K, 2) of B segments at local times t (B, K)."""
-    tt = t[:, :, None]
+    """Position, velocity, acceleration (B, K, 2) of B segments at local times t (B, K).
+
+    One Horner pass over the stacked coefficients of p, dp/dt and d2p/dt2.
+    """
     c = coefficients
-    return _horner(c, tt), _horner(c[:, 1:] * _DV, tt), _horner(c[:, 2:] * _DA, tt)
+    stacked = np.zeros((3, *c.shape))
+    stacked[0] = c
+    stacked[1, :, :5] = c[:, 1:] * _DV
+    stacked[2, :, :4] = c[:, 2:] * _DA
+    tt = t[None, :, :, None]
+    out = np.broadcast_to(stacked[:, :, -1, None, :], (3, *t.shape, 2)).copy()
+    for n in range(c.shape[1] - 2, -1, -1):
+        out *= tt
+        out += stacked[:, :, n, None, :]
+    return out[0], out[1], out[2]
