@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 import select
 import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -166,12 +167,15 @@ class FlightNode:
 
     # -- entry ----------------------------------------------------------------------------
     def run(self) -> FlightResult:
-        previous = signal.signal(signal.SIGINT, self._on_sigint)
+        """Fly; SIGINT (main thread only) ends the flight with a hand-back to Hold."""
+        main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, self._on_sigint) if main else None
         try:
             self._preflight()
             return self._fly()
         finally:
-            signal.signal(signal.SIGINT, previous)
+            if main:
+                signal.signal(signal.SIGINT, previous)
 
     def _on_sigint(self, _signum, _frame) -> None:
         self._stop = True
