@@ -25,7 +25,7 @@ import yaml
 
 from benchmarks.timing import summary_ms, summary_us
 
-INSTANCE, ZENOH, GCS_PORT = 31, "tcp/127.0.0.1:17531", 14731
+INSTANCE, ZENOH, GCS_PORT = 29, "tcp/127.0.0.1:17531", 14729
 ROOT = Path(__file__).resolve().parents[1]
 
 
