@@ -18,7 +18,7 @@ common collision check, the planner reports no plan and the base class brakes.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -26,6 +26,7 @@ import numpy as np
 from autonomy.mapping.grid import OccupancyGrid
 from autonomy.planners.base import Planner, PlannerLimits, PlanRequest, Trajectory, register
 from autonomy.planners.collision import paths_safe
+from autonomy.planners.escape import EscapeConfig, choose_escape
 
 _FAR = 1.0e4
 
@@ -48,6 +49,10 @@ class MpcConfig:
     slack_tolerance: float = 0.05  # m
     inactive_gap: float = 3.0  # collision rows with more clearance than this are dropped (m)
     pass_bias: float = 0.1  # shifts each obstacle sideways so head-on ties break to one side (m)
+    # When the solution needs slack (a collision constraint cannot be met) the planner reports
+    # no plan and flies a checked escape manoeuvre if one is safe; on a QP failure, or with
+    # None here, it brakes.
+    escape: EscapeConfig | None = field(default_factory=EscapeConfig)
 
 
 @dataclass(frozen=True)
@@ -184,6 +189,7 @@ class Mpc(Planner):
             self.config.horizon, self.config.obstacles, self.config.static_per_step
         )
         self._z: np.ndarray | None = None
+        self._qp_failed = False
         self.solves = 0
         self.failures = 0  # cycles without a usable plan (the base class then brakes)
         self.qp_failures = 0  # of which the QP itself failed
@@ -237,6 +243,11 @@ class Mpc(Planner):
             adir.ravel(),
         ]
 
+    def _fallback(self, req: PlanRequest) -> Trajectory | None:
+        if self._qp_failed or self.config.escape is None:
+            return None
+        return choose_escape(req, self.limits, self.config.escape).safe
+
     def _plan(self, req: PlanRequest) -> Trajectory | None:
         cfg, lim = self.config, self.limits
         n = cfg.horizon
@@ -251,6 +262,7 @@ class Mpc(Planner):
         lbx = np.r_[np.full(2 * n, -lim.a_max), np.zeros(n)]
         ubx = np.r_[np.full(2 * n, lim.a_max), np.full(n, np.inf)]
         self.solves += 1
+        self._qp_failed = False
         for _ in range(cfg.iterations):
             params = self._parameters(req, z)
             grad, g, jac = self._fn(z, params)
@@ -269,6 +281,7 @@ class Mpc(Planner):
             if not self._qp.stats()["success"] or not np.all(np.isfinite(step)):
                 self.failures += 1
                 self.qp_failures += 1
+                self._qp_failed = True
                 self._z = None
                 return None
             z = z + step
