@@ -217,6 +217,7 @@ class Autopilot:
             home=self.home,
             battery_cells=int(self.params.get("BAT1_N_CELLS")),
             throttle=s.thrust,
+            motors=s.motors,
             target=Target(t.position, t.velocity, t.acceleration, t.yaw, t.yaw_rate),
             mission_seq=self.mission.current_seq,
             mission_count=len(self.mission.mission),

@@ -23,6 +23,7 @@ API_RATES: dict[str, float] = {
     "ALTITUDE": 10.0,
     "POSITION_TARGET_LOCAL_NED": 10.0,
     "VFR_HUD": 10.0,
+    "SERVO_OUTPUT_RAW": 10.0,
     "GPS_RAW_INT": 8.0,
     "EXTENDED_SYS_STATE": 5.0,
     "SYS_STATUS": 5.0,

@@ -71,6 +71,7 @@ class TelemetryFrame:
     home: Home
     battery_cells: int
     throttle: float  # 0..1
+    motors: tuple[float, float, float, float]  # outputs 0..1, PX4 quad-X order
     target: Target
     mission_seq: int
     mission_count: int
@@ -321,6 +322,12 @@ def autopilot_version(f: TelemetryFrame, system_id: int) -> Any:
     )
 
 
+def servo_output_raw(f: TelemetryFrame) -> Any:
+    # PWM as PX4's SIH mixer reports it: 1000 us disarmed, 1000-2000 us with the output.
+    pwm = [round(1000 + 1000 * m) if f.armed else 1000 for m in f.motors]
+    return mavlink.MAVLink_servo_output_raw_message(f.time_us & 0xFFFFFFFF, 0, *pwm, *([0] * 12))
+
+
 def _clamp16(v: float) -> int:
     return max(-32768, min(32767, round(v)))
 
@@ -345,6 +352,7 @@ BUILDERS: dict[str, Callable[[TelemetryFrame], Any]] = {
     "ESTIMATOR_STATUS": estimator_status,
     "MISSION_CURRENT": mission_current,
     "SCALED_PRESSURE": scaled_pressure,
+    "SERVO_OUTPUT_RAW": servo_output_raw,
 }
 MESSAGE_IDS: dict[str, int] = {
     name: getattr(mavlink, f"MAVLINK_MSG_ID_{name}") for name in BUILDERS

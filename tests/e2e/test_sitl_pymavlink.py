@@ -13,6 +13,8 @@ import pytest
 from pymavlink import mavutil
 from sitl_support import SitlProcess, running_sitl
 
+from sitl.autopilot.streams import API_RATES
+
 INSTANCE, GCS_PORT, SPEED = 11, 14651, 4.0
 SIGNED_INSTANCE, SIGNED_GCS_PORT = 12, 14652
 mav = mavutil.mavlink
@@ -168,3 +170,26 @@ def test_signing_rejects_unsigned_and_wrongly_signed_commands() -> None:
         assert command(m, mav.MAV_CMD_REQUEST_MESSAGE, 148) == mav.MAV_RESULT_ACCEPTED
         assert m.messages["COMMAND_ACK"].get_signed()
         m.close()
+
+
+def test_api_streams_at_px4_rates(sitl: SitlProcess) -> None:
+    """Every stream of the API link at PX4's onboard rate, counted in simulation time."""
+    m = connect(sitl)
+    counts: dict[str, int] = {}
+    first = last = None
+    deadline = time.monotonic() + 2.0  # 8 s of simulation time at SPEED 4
+    while time.monotonic() < deadline:
+        msg = m.recv_match(blocking=True, timeout=0.1)
+        if msg is None:
+            continue
+        kind = msg.get_type()
+        counts[kind] = counts.get(kind, 0) + 1
+        if kind == "ATTITUDE":
+            first = msg.time_boot_ms if first is None else first
+            last = msg.time_boot_ms
+    assert first is not None and last is not None
+    seconds = (last - first) / 1000
+    for name, rate in API_RATES.items():
+        expected = rate * seconds
+        assert abs(counts.get(name, 0) - expected) <= max(0.12 * expected, 1.5), (name, counts)
+    m.close()

@@ -30,6 +30,7 @@ def _frame() -> telemetry.TelemetryFrame:
         home=Home(),
         battery_cells=4,
         throttle=0.5,
+        motors=(0.5, 0.51, 0.49, 0.5),
         target=telemetry.Target((nan,) * 3, (0.0, 1.0, 0.0), (nan,) * 3, 0.5, nan),
         mission_seq=0,
         mission_count=0,
