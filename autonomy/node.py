@@ -42,7 +42,7 @@ from autonomy.link.guard import Fence, effective_limits, guard_setpoint
 from autonomy.link.perception import Perception, PerceptionFeed
 from bridge.errors import SwerveError
 
-MAV_RESULT_ACCEPTED = 0
+MAV_RESULT_ACCEPTED, MAV_RESULT_TEMPORARILY_REJECTED = 0, 1
 TIME_EPS = 1e-7  # s: autopilot times are whole microseconds
 # Our link carries only what the node reads (Hz by MAVLink message id; 0 = off), the way
 # companion computers trim PX4's onboard streams: less to encode, send and parse per step.
@@ -335,13 +335,14 @@ class FlightNode:
             self._hold_setpoint = hold
         self._t_start = st.time if self._t_start is None else self._t_start
         if self._phase == "arm":
-            if not status.armable:  # pre-arm checks pending (e.g. estimator warming up)
+            # Pre-arm checks may still be pending (an estimator warming up): wait, or ask
+            # again next tick while the autopilot answers TEMPORARILY_REJECTED.
+            if not (status.armable and self._command(self.link.arm, "arm", retry_later=True)):
                 if st.time - self._t_start > c.health_timeout:
                     raise SwerveError(
                         f"fly: refusing to fly: not armable after {c.health_timeout:g} s"
                     )
                 return hold, None
-            self._command(self.link.arm, "arm")
             self._command(lambda: self.link.takeoff(math.nan), "takeoff")
             self._t_start, self._phase = st.time, "takeoff"
             return hold, None
@@ -426,15 +427,19 @@ class FlightNode:
                     break
             self.log("fly: landed and disarmed" if not self.link.status().armed else "fly: landing")
 
-    def _command(self, send: Callable[[], int], what: str) -> None:
+    def _command(self, send: Callable[[], int], what: str, retry_later: bool = False) -> bool:
+        """Send a command; False if it was TEMPORARILY_REJECTED and `retry_later` allows it."""
         try:
             result = send()
         except LinkError as exc:
             raise SwerveError(f"fly: {what}: {exc}") from None
+        if result == MAV_RESULT_TEMPORARILY_REJECTED and retry_later:
+            return False
         if result != MAV_RESULT_ACCEPTED:
             texts = self.link.counters.status_texts
             why = f" ({texts[-1]})" if texts else ""
             raise SwerveError(f"fly: {what} refused by the autopilot, MAV_RESULT {result}{why}")
+        return True
 
 
 class _ignore_errors:

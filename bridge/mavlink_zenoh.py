@@ -270,13 +270,22 @@ class MavlinkEndpoint:
                 continue
             sysid = msg.get_srcSystem()
             bridge = self.vehicles.get(sysid)
+            kind = msg.get_type()
+            if kind == "HEARTBEAT" and msg.autopilot != MAV_AUTOPILOT_PX4:
+                if bridge is not None:  # telemetry came first; it is not PX4 after all
+                    bridge.close()
+                    del self.vehicles[sysid]
+                continue
             if bridge is None:
-                if msg.get_type() != "HEARTBEAT" or msg.autopilot != MAV_AUTOPILOT_PX4:
+                # A PX4 heartbeat, or odometry before any heartbeat (a lockstepped SITL
+                # holding still until answered): bridge it, so the autonomy can answer.
+                if kind not in ("HEARTBEAT", "ODOMETRY", "LOCAL_POSITION_NED"):
                     continue
                 name = f"v{sysid - 1}"
                 bridge = VehicleBridge(self.session, self, sysid, name)
                 self.vehicles[sysid] = bridge
-                self.stats.vehicles.append(name)
+                if name not in self.stats.vehicles:
+                    self.stats.vehicles.append(name)
             bridge.handle(msg)
 
     def close(self) -> None:

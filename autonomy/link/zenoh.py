@@ -88,6 +88,7 @@ class ZenohLink(VehicleLink):
 
     def connect(self, timeout: float) -> AutopilotInfo:
         deadline = time.monotonic() + timeout
+        answered = -1
         while self._status_msg is None:
             if time.monotonic() > deadline:
                 raise SwerveError(
@@ -95,6 +96,10 @@ class ZenohLink(VehicleLink):
                     f"{timeout:g} s (is `swerve bridge` running?)"
                 )
             self.poll(0.1)
+            state = self.state()  # as MavlinkLink.connect: answer a held lockstep SITL
+            if self._status_msg is None and state is not None and state.time_ms != answered:
+                answered = state.time_ms
+                self.send_setpoint(Setpoint(answered, velocity=(0.0, 0.0, 0.0)))
         s = self._status_msg
         return AutopilotInfo(s.system_id, s.component_id, 2, 12, True, True)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 from fly_support import Process, sitl_args, summary, watch_truth, write_scenario
 
@@ -31,17 +32,19 @@ def test_fly_over_zenoh_through_the_bridge_reaches_the_goal(tmp_path) -> None:
             "fly", "--connect", "zenoh", "--instance", str(INSTANCE), "--scenario", str(path),
             "--zenoh", ZENOH, "--hover", "--timeout", "60",
         )  # fmt: skip
-        # Lockstep holds still until the first token, which only comes once the bridge has
-        # heard a heartbeat: a short timeout lets it run to its first heartbeat by itself.
+        # Lockstep holds still until answered (it would wait 30 s): the autonomy answers the
+        # odometry it gets through the bridge until the heartbeat comes.
         sitl = Process.start(
-            *sitl_args(path, INSTANCE, ZENOH, GCS_PORT, "--lockstep", "--lockstep-timeout", "0.5")
+            *sitl_args(path, INSTANCE, ZENOH, GCS_PORT, "--lockstep", "--lockstep-timeout", "30")
         )
         bridge.wait_line(f"bridge: vehicle swerve/v{INSTANCE}")
         # A command through the queryable gets the autopilot's ACK back (unknown -> 3).
-        ack = send_command(session, f"v{INSTANCE}", VehicleCommand(timestamp=0, command=31999),
-                           timeout=3.0)  # fmt: skip
+        ack, deadline = None, time.monotonic() + 5.0
+        while ack is None and time.monotonic() < deadline:  # until the queryable is known
+            ack = send_command(session, f"v{INSTANCE}", VehicleCommand(timestamp=0,
+                               command=31999), timeout=1.0)  # fmt: skip
         assert ack is not None and ack.command == 31999 and ack.result == 3
-        assert fly.proc.wait(60) == 0
+        assert fly.proc.wait(25) == 0
         result = summary(fly)
         assert result["outcome"] == "success"
         final = truth.messages[-1].vehicle.position
