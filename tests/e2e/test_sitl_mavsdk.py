@@ -122,6 +122,7 @@ def test_param_set_changes_behaviour(drone: Drone) -> None:
     drone.offboard.stop()
     drone.action.land()
     assert wait_for(lambda: not t.armed(), 15.0)
+    drone.param.set_param_float("MPC_XY_VEL_MAX", 12.0)  # PX4's default again
 
 
 def test_mission_upload_download_fly_then_rtl(drone: Drone) -> None:
