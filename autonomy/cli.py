@@ -91,7 +91,13 @@ def run_fly(args: argparse.Namespace) -> int:
         stack.callback(session.close)
         if args.serve:
             stop = threading.Event()
-            signal.signal(signal.SIGTERM, lambda *_: stop.set())
+
+            def on_term(_signum: int, _frame: object) -> None:
+                # End the flight in the air the way Ctrl-C does (hand back to Hold), then exit.
+                stop.set()
+                signal.raise_signal(signal.SIGINT)
+
+            signal.signal(signal.SIGTERM, on_term)
             with contextlib.suppress(KeyboardInterrupt):
                 serve(options, session, stop)
             return 0

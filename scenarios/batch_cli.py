@@ -35,7 +35,7 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--first-instance",
         type=int,
-        default=40,
+        default=100,
         help="SITL instance of the first worker; worker k uses instance +k (ports, namespace)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")

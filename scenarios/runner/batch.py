@@ -26,7 +26,7 @@ class BatchOptions:
     workers: int = 2
     ray_address: str | None = None
     resume: bool = False
-    first_instance: int = 40  # SITL instances used by the workers (ports 14580 + I, ...)
+    first_instance: int = 100  # SITL instances of the workers, clear of 0..99 used by hand
     progress: bool = True
 
 

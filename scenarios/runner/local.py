@@ -13,6 +13,7 @@ import signal
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
+from scenarios.runner.lifetime import die_with_parent
 from scenarios.runner.plan import FlightTask
 from scenarios.runner.store import FlightRow
 from scenarios.runner.worker import FlightWorker
@@ -26,6 +27,7 @@ def _worker_main(instance: int, directory: str, tasks: mp.Queue, results: mp.Que
     # Ctrl-C goes to the parent, which stops the workers; SIGTERM unwinds so children die too.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
+    die_with_parent()
     with FlightWorker(instance, Path(directory)) as worker:
         while True:
             task = tasks.get()

@@ -8,6 +8,7 @@ asks the autonomy to fly it with the trial's planner and gaze and to record it
 
 from __future__ import annotations
 
+import socket
 import subprocess
 import sys
 import time
@@ -20,6 +21,7 @@ from bridge.errors import SwerveError
 from bridge.zenoh import SessionConfig, default_endpoint, open_session, vehicle_name
 from scenarios.analyze import analyze_file
 from scenarios.demo import vehicle_params
+from scenarios.runner.lifetime import die_with_parent
 from scenarios.runner.plan import FlightTask
 from scenarios.runner.store import FlightRow
 from sitl.perception_pub import request_reset
@@ -29,6 +31,8 @@ LOCKSTEP_TIMEOUT_S = 5.0  # wall seconds the SITL waits for the autonomy before 
 START_TIMEOUT_S = 90.0  # first start compiles the physics kernels on a cold cache
 WALL_PER_SIM_SECOND = 2.0  # generous: lockstep flights run far faster than real time
 STOP_GRACE_S = 5.0
+PORTS_TIMEOUT_S = 20.0
+RETRIES = 1
 
 
 def _swerve(*args: str) -> list[str]:
@@ -40,6 +44,7 @@ def _fmt(point: tuple[float, float]) -> str:
 
 
 def error_row(task: FlightTask, reason: str) -> FlightRow:
+    """The row of a flight that could not be flown; the reason is in DIR/errors.log."""
     t = task.trial
     return FlightRow(
         t.map_id, t.trial, t.planner, t.gaze, _fmt(t.start), _fmt(t.goal), t.max_speed,
@@ -57,6 +62,7 @@ class FlightWorker:
         self.endpoint = default_endpoint(instance)
         self._scenario = scenario
         self._procs: list[subprocess.Popen] = []
+        self._logs: list = []
         self._session = None
         self._work = self.directory / "work" / f"i{instance}"
 
@@ -70,12 +76,14 @@ class FlightWorker:
     # -- lifetime -------------------------------------------------------------------------
     def start(self) -> None:
         self._work.mkdir(parents=True, exist_ok=True)
+        self._wait_ports_free()
         scenario = self._scenario or default_scenario()
         path = self._work / "scenario.yaml"
         path.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))
         instance = str(self.instance)
         fly_log = (self._work / "fly.log").open("a")
         sitl_log = (self._work / "sitl.log").open("a")
+        self._logs = [fly_log, sitl_log]
         fly = _swerve(
             "fly", "--serve", "--instance", instance, "--zenoh", self.endpoint,
             "--connect", f"udpin://127.0.0.1:{14540 + self.instance}", "--timeout", "60",
@@ -86,11 +94,30 @@ class FlightWorker:
             "--gcs-port", str(24550 + self.instance), *vehicle_params(scenario),
         )  # fmt: skip
         self._procs = [
-            subprocess.Popen(sitl, stdout=sitl_log, stderr=subprocess.STDOUT),
-            subprocess.Popen(fly, stdout=fly_log, stderr=subprocess.STDOUT),
+            subprocess.Popen(
+                sitl, stdout=sitl_log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent
+            ),
+            subprocess.Popen(
+                fly, stdout=fly_log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent
+            ),
         ]
         self._session = open_session(SessionConfig(connect=(self.endpoint,)))
         self._wait_ready()
+
+    def _wait_ports_free(self) -> None:
+        """A pair from a killed batch may still be shutting down on this instance's ports."""
+        udp = [14540 + self.instance, 14580 + self.instance]
+        tcp = [int(self.endpoint.rsplit(":", 1)[1])]
+        deadline = time.monotonic() + PORTS_TIMEOUT_S
+        while not all(_port_free(p, socket.SOCK_DGRAM) for p in udp) or not all(
+            _port_free(p, socket.SOCK_STREAM) for p in tcp
+        ):
+            if time.monotonic() > deadline:
+                raise SwerveError(
+                    f"run: worker {self.instance}: ports {udp + tcp} stay in use; "
+                    "is another swerve using this instance? (--first-instance)"
+                )
+            time.sleep(0.2)
 
     def _wait_ready(self) -> None:
         """Up when the SITL answers a reset and the autonomy's liveliness token shows."""
@@ -127,6 +154,9 @@ class FlightWorker:
                 proc.kill()
                 proc.wait()
         self._procs = []
+        for handle in self._logs:
+            handle.close()
+        self._logs = []
         if self._session is not None:
             self._session.close()
             self._session = None
@@ -144,22 +174,44 @@ class FlightWorker:
             record=str(log),
         )
         budget = 60.0 + WALL_PER_SIM_SECOND * task.scenario.run.timeout
-        request_mission(self._session, self.vehicle, mission, timeout=budget)
+        result = request_mission(self._session, self.vehicle, mission, timeout=budget)
+        if result.get("outcome") == "error":
+            raise SwerveError(f"the autonomy could not fly it: {result.get('reason')}")
         return row_from_log(task, log)
 
     def run(self, task: FlightTask) -> FlightRow:
-        """Fly `task`; a failure becomes an `error` row and a fresh pair for the next one."""
+        """Fly `task` on a fresh pair if the first try fails; then an `error` row.
+
+        A flight that never got off the ground (a process that died, a link that did not
+        come up) says nothing about the map, so it is tried once more before it counts.
+        """
+        for attempt in range(1 + RETRIES):
+            try:
+                return self.fly(task)
+            except Exception as exc:  # one bad flight must not end the batch
+                self._note(task, attempt, exc)
+                self.restart()
+        return error_row(task, "failed after retries")
+
+    def _note(self, task: FlightTask, attempt: int, exc: Exception) -> None:
+        message = (
+            f"run: worker {self.instance}: map {task.trial.map_id} trial {task.trial.trial} "
+            f"(try {attempt + 1}): {type(exc).__name__}: {exc}"
+        )
+        print(message, file=sys.stderr, flush=True)
+        with (self.directory / "errors.log").open("a") as handle:
+            handle.write(message + "\n")
+
+
+def _port_free(port: int, kind: int) -> bool:
+    with socket.socket(socket.AF_INET, kind) as probe:
+        if kind == socket.SOCK_STREAM:  # connections in TIME_WAIT do not block a listener
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
-            return self.fly(task)
-        except Exception as exc:  # one bad flight must not end the batch
-            print(
-                f"run: worker {self.instance}: map {task.trial.map_id} trial "
-                f"{task.trial.trial}: {type(exc).__name__}: {exc}",
-                file=sys.stderr,
-                flush=True,
-            )
-            self.restart()
-            return error_row(task, str(exc))
+            probe.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
 
 
 def row_from_log(task: FlightTask, log: Path) -> FlightRow:
