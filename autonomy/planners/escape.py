@@ -40,25 +40,24 @@ def escape_manoeuvres(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Full acceleration along each heading for each duration (speed capped), then a stop.
 
-    Returns local times (K,) and p, v, a (B, K, 2) with B = headings x durations.
+    The velocity is v0 + a_max d t scaled back to v_max where it exceeds it, then falls
+    linearly to rest at a_max. Returns local times (K,) and p, v, a (B, K, 2), B = headings x
+    durations.
     """
-    d = np.tile(dirs, (len(durations), 1))
-    hold = np.repeat(durations, len(dirs))
-    k = int(np.ceil((durations.max() + 2 * lim.v_max / lim.a_max) / lim.dt)) + 1
+    d = np.tile(dirs, (len(durations), 1))[:, None, :]
+    hold = np.repeat(durations, len(dirs))[:, None]
+    k = int(np.ceil((durations.max() + lim.v_max / lim.a_max) / lim.dt)) + 2
     t = lim.dt * np.arange(k)
-    p = np.empty((len(d), k, 2))
-    v = np.empty_like(p)
-    p[:, 0], v[:, 0] = p0, v0
-    for i in range(1, k):
-        vel = v[:, i - 1]
-        speed = np.linalg.norm(vel, axis=1, keepdims=True)
-        brake = -vel / np.maximum(speed, 1e-9) * np.minimum(lim.a_max, speed / lim.dt)
-        acc = np.where((t[i - 1] < hold)[:, None], lim.a_max * d, brake)
-        new = vel + acc * lim.dt
-        new_speed = np.linalg.norm(new, axis=1, keepdims=True)
-        new = np.where(new_speed > lim.v_max, new / np.maximum(new_speed, 1e-9) * lim.v_max, new)
-        v[:, i] = new
-        p[:, i] = p[:, i - 1] + 0.5 * (vel + new) * lim.dt
+    push = v0 + lim.a_max * d * np.minimum(t, hold)[:, :, None]
+    speed = np.linalg.norm(push, axis=2, keepdims=True)
+    push *= np.minimum(1.0, lim.v_max / np.maximum(speed, 1e-9))
+    v_hold = push[np.arange(len(push)), np.minimum(np.ceil(hold[:, 0] / lim.dt), k - 1).astype(int)]
+    tau = np.maximum(t[None, :] - hold, 0.0)[:, :, None]
+    s_hold = np.linalg.norm(v_hold, axis=1)[:, None, None]
+    fade = np.maximum(1.0 - lim.a_max * tau / np.maximum(s_hold, 1e-9), 0.0)
+    v = np.where(tau > 0, v_hold[:, None, :] * fade, push)
+    steps = 0.5 * (v[:, 1:] + v[:, :-1]) * lim.dt
+    p = p0 + np.concatenate((np.zeros((len(v), 1, 2)), np.cumsum(steps, axis=1)), axis=1)
     a = np.zeros_like(v)
     a[:, :-1] = np.diff(v, axis=1) / lim.dt
     return t, p, v, a
