@@ -33,6 +33,7 @@ from sitl.scenario import (
     AutonomyConfig,
     ObstacleItem,
     Scenario,
+    SensorConfig,
     apply_overrides,
     parse_scenario,
     scenario_to_dict,
@@ -364,4 +365,16 @@ def trial_scenario(spec: MapSpec, trial: Trial) -> Scenario:
         scenario.vehicle, start=trial.start, goal=trial.goal, max_speed=trial.max_speed
     )
     autonomy = AutonomyConfig(planner=trial.planner, gaze=trial.gaze)  # type: ignore[arg-type]
-    return dataclasses.replace(scenario, vehicle=vehicle, autonomy=autonomy)
+    return dataclasses.replace(
+        scenario, vehicle=vehicle, autonomy=autonomy, sensor=_sensor_for(trial.gaze, scenario)
+    )
+
+
+def _sensor_for(gaze: str, scenario: Scenario) -> SensorConfig:
+    """FullRange is the paper's 360-degree reference: the simulated sensor itself sees all
+    around, with the rays spread at the same angular spacing as the limited view."""
+    sensor = scenario.sensor
+    if gaze != "fullrange" or sensor.fov_deg >= 360.0:
+        return sensor
+    rays = max(sensor.rays, round(sensor.rays * 360.0 / sensor.fov_deg))
+    return dataclasses.replace(sensor, fov_deg=360.0, rays=rays)

@@ -161,3 +161,25 @@ def test_fingerprint_changes_with_what_decides_the_flights() -> None:
     assert yaml.safe_load(yaml.safe_dump(a)) == a  # plain data
     changed = _data(trials={"start_goal": "grid3x3", "max_speed": [2.0], "per_map": 10})
     assert dataset_fingerprint(parse_dataset(changed, "a.yaml")) != a
+
+
+def test_fullrange_trials_fly_a_360_degree_sensor():
+    from scenarios.datasets import expand_maps, expand_trials, parse_dataset, trial_scenario
+
+    dataset = parse_dataset(
+        {
+            "name": "fr",
+            "grid": {"obstacles.random.count": [5]},
+            "seeds": 1,
+            "trials": {"start_goal": "grid3x3", "max_speed": [4.0], "per_map": 1},
+            "combinations": [
+                {"planner": "local_primitives", "gaze": "fullrange"},
+                {"planner": "local_primitives", "gaze": "lookahead"},
+            ],
+        },
+        "fr.yaml",
+    )
+    (spec,) = expand_maps(dataset)
+    full, limited = (trial_scenario(spec, t) for t in expand_trials(dataset))
+    assert (full.sensor.fov_deg, full.sensor.rays) == (360.0, 200)
+    assert (limited.sensor.fov_deg, limited.sensor.rays) == (90.0, 50)
