@@ -6,6 +6,7 @@ from autonomy_harness import fly, tracks_at
 
 from autonomy.mapping.grid import OCCUPIED, OccupancyGrid
 from autonomy.planners.base import PlannerLimits, PlanRequest, available, make_planner
+from autonomy.planners.collision import dynamic_gaps
 from autonomy.planners.global_primitives import min_time_heuristic
 from autonomy.planners.min_jerk import evaluate, quintic_coefficients
 from bridge.errors import SwerveError
@@ -91,6 +92,12 @@ def test_an_unavoidable_crossing_is_reported(name):
     assert result.status == "no_plan"
     traj = result.trajectory
     assert np.linalg.norm(traj.velocities, axis=1).max() <= LIMITS.v_max * 1.1
+    # What it flies instead keeps at least the clearance of staying put (over 2 s).
+    times = 0.1 * np.arange(21)
+    flown = np.array([traj.sample(t)[0] for t in times])[None]
+    fallback = dynamic_gaps(request.tracks, flown, times, 1.0).min()
+    stay = dynamic_gaps(request.tracks, np.full((1, 21, 2), 25.0), times, 1.0).min()
+    assert fallback >= stay - 1e-9
     # Ten failed replans in a row at rest make a deadlock.
     for _ in range(LIMITS.deadlock_replans - 1):
         result = planner.plan(request)
