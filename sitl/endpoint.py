@@ -22,7 +22,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import fastcrc
 from pymavlink.dialects.v20 import common as mavlink
 
 from bridge.errors import SwerveError
@@ -36,7 +35,17 @@ UNSIGNED_ALLOWED = frozenset(
 _MAX_DATAGRAM = 65535
 MTU = 1400  # bytes of MAVLink per outgoing datagram (PX4 batches messages the same way)
 _HEADER_V2 = struct.Struct("<BBBBBBBHB")
-_CRC = fastcrc.crc16.mcrf4xx
+try:  # pymavlink >= 2.4.42 depends on fastcrc; older ones get pymavlink's own CRC
+    from fastcrc import crc16 as _crc16
+
+    _CRC = _crc16.mcrf4xx
+except ImportError:  # pragma: no cover
+    from pymavlink.generator.mavcrc import x25crc
+
+    def _CRC(data: bytes, initial: int) -> int:
+        return x25crc(data).crc
+
+
 _LAYOUTS: dict[type, tuple[Callable[[Any], tuple], tuple[int, ...], tuple[int, ...]]] = {}
 
 
