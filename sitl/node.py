@@ -209,7 +209,8 @@ class SitlNode:
                 f"Collision with {what} at {c.position[0]:.1f},{c.position[1]:.1f}",
                 mavlink.MAV_SEVERITY_WARNING,
             )
-            if self.sim.scenario.run.on_collision == "crash":
+            # A parked, disarmed vehicle is not wrecked by an obstacle sweeping over it.
+            if self.sim.scenario.run.on_collision == "crash" and self.autopilot.commander.armed:
                 self.autopilot.commander.crash("Vehicle crashed")
         for listener in self._listeners:
             try:

@@ -26,11 +26,14 @@ def _incoming(on_collision: str) -> dict:
 
 
 def test_collisions_listeners_crash_and_reset() -> None:
+    """An armed vehicle hit with `on_collision: crash` is wrecked (motors off, no re-arming)."""
     scenario = parse_scenario(_incoming("crash"), "test")
     node = SitlNode(scenario, NodeConfig(instance=INSTANCE, gcs_port=GCS_PORT, speed=40.0))
     infos: list[StepInfo] = []
     node.add_step_listener(infos.append)
     try:
+        node.run(duration=0.02)
+        assert node.sim.time > 0.5 and node.autopilot.commander.arm().code == 0
         node.run(duration=0.15)  # 6 s of simulation time
         assert node.stats.collisions >= 1
         assert node.autopilot.commander.crashed
