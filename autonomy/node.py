@@ -34,6 +34,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Literal
 
 import numpy as np
 
@@ -91,6 +92,9 @@ class NodeConfig:
     land_timeout: float = 60.0
     engage_ticks: int = 5  # setpoints streamed before OFFBOARD is requested
     lean_streams: bool = True  # ask the autopilot for only the streams the node reads
+    # "offboard": arm, then OFFBOARD climbs straight into the flight (the world does not wait
+    # for a take-off); "auto": PX4's AUTO.TAKEOFF to MIS_TAKEOFF_ALT first, then OFFBOARD.
+    takeoff: Literal["offboard", "auto"] = "offboard"
 
     def __post_init__(self) -> None:
         if self.period <= 0 or self.stream_hz <= 0 or self.altitude <= 0:
@@ -342,6 +346,9 @@ class FlightNode:
                     raise SwerveError(
                         f"fly: refusing to fly: not armable after {c.health_timeout:g} s"
                     )
+                return hold, None
+            if c.takeoff == "offboard":  # armed; OFFBOARD lifts it off to the flight altitude
+                self._phase = "engage"
                 return hold, None
             self._command(lambda: self.link.takeoff(math.nan), "takeoff")
             self._t_start, self._phase = st.time, "takeoff"

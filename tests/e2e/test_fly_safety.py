@@ -102,8 +102,8 @@ def test_operator_mode_change_is_respected_and_a_second_fly_takes_over(tmp_path)
 
 
 def test_no_perception_means_no_offboard(tmp_path) -> None:
-    # The autonomy listens for perception where nothing publishes: it takes off (no sensor
-    # needed for that), then will not enter OFFBOARD blind and stays in Hold.
+    # The autonomy listens for perception where nothing publishes: it arms, but will not
+    # enter OFFBOARD (which would lift it off) blind, and hands back to Hold on the ground.
     flight = _Flight(_scenario(tmp_path), zenoh_for_fly="tcp/127.0.0.1:17598")
     try:
         fly = flight.fly("--timeout", "60", "--hover")
@@ -111,7 +111,7 @@ def test_no_perception_means_no_offboard(tmp_path) -> None:
         assert any("outcome=perception_lost" in line for line in fly.lines), fly.lines
         assert not any("OFFBOARD at" in line for line in fly.lines)
         flight.wait_mode(HOLD_MODE, timeout=15)
-        assert flight.truth.messages[-1].vehicle.altitude > 2.0
+        assert flight.truth.messages[-1].vehicle.altitude < 0.5
     finally:
         flight.close()
 
