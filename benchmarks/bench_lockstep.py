@@ -147,6 +147,7 @@ def bench_lockstep_flight(scenario_path: Path) -> None:
 def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
     """Wall time of the SITL's own work for one lockstep period, in-process: physics, world,
     sensor, autopilot, telemetry encoding and sending, perception publishing."""
+    from autonomy.node import LEAN_STREAMS
     from bridge.zenoh import SessionConfig, open_session
     from sitl.node import NodeConfig, SitlNode
     from sitl.perception_pub import attach_to_node
@@ -156,6 +157,8 @@ def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
                                                              gcs_port=GCS_PORT))  # fmt: skip
     session = open_session(SessionConfig(listen=(ZENOH,)))
     publisher = attach_to_node(node, session, f"v{INSTANCE}")
+    for message_id, hz in LEAN_STREAMS.items():  # the streams `swerve fly` asks for
+        node.autopilot.streams[0].set_interval(message_id, -1 if hz <= 0 else 1e6 / hz, 0)
     samples = []
     try:
         for _ in range(20):  # warm-up
