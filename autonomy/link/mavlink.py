@@ -41,6 +41,7 @@ SENSOR_PREARM_CHECK = 0x10000000
 LANDED_ON_GROUND, LANDED_IN_AIR, LANDED_TAKEOFF, LANDED_LANDING = 1, 2, 3, 4
 PARAM_TYPE_INT32 = 6
 COMMAND_RETRIES = 3
+READ_SIZE = 4096  # bytes per read on stream links (UDP reads whole datagrams)
 COMMAND_RETRY_PERIOD = 0.5
 # Type mask 0: position, velocity, acceleration, yaw and yaw rate are all set (PX4 uses the
 # position/velocity pair with acceleration as feed-forward, and yaw with yaw rate likewise).
@@ -53,6 +54,8 @@ class MavlinkLink(VehicleLink):
     def __init__(self, url: str, on_status_text: Callable[[str], None] | None = None) -> None:
         self.url = url
         self.conn = open_connection(url)
+        self._parser = type(self.conn.mav)(None)  # the connection's dialect, MAVLink 2
+        self._parser.robust_parsing = True
         self.counters = LinkCounters()
         self._on_status_text = on_status_text
         self._hook: Callable[[bytes, bool], None] | None = None
@@ -138,10 +141,14 @@ class MavlinkLink(VehicleLink):
         return self.counters.telemetry_received != before
 
     def _drain(self) -> int:
+        """Parse what the connection holds with our own parser: mavutil's `recv_msg` also
+        keeps per-message bookkeeping (modes, params, rates) that the link does not use and
+        that costs more than the parsing itself."""
         handled = 0
-        while (msg := self.conn.recv_msg()) is not None:
-            self._handle(msg)
-            handled += 1
+        while data := self.conn.recv(READ_SIZE):
+            for msg in self._parser.parse_buffer(bytes(data)) or ():
+                self._handle(msg)
+                handled += 1
         return handled
 
     def _handle(self, msg) -> None:
