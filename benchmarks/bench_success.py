@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from collections import Counter, defaultdict
 from concurrent.futures import ProcessPoolExecutor
@@ -23,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-OUTCOMES = ("success", "dynamic_collision", "static_collision", "deadlock", "timeout")
+OUTCOMES = ("success", "dynamic_collision", "static_collision", "deadlock", "timeout", "error")
 PLANNERS = ("local_primitives", "global_primitives", "mpc")
 GAZES = ("fullrange", "lookahead", "lookgoal", "rotating", "finean", "owl")
 DATASET = Path(__file__).resolve().parent.parent / "scenarios" / "dataset1.yaml"
@@ -71,9 +72,13 @@ def _fly(jobs: list[Job]) -> list[Row]:
         pair, speed = trial_points(dataset, spec)[job.trial]
         trial = Trial(spec.map_id, job.trial, pair.start, pair.goal, speed, job.planner, job.gaze)
         scenario = trial_scenario(spec, trial)
-        result = run_closed_loop(scenario, vehicle=job.vehicle)  # type: ignore[arg-type]
+        try:
+            outcome = run_closed_loop(scenario, vehicle=job.vehicle).outcome  # type: ignore[arg-type]
+        except Exception as exc:  # a bug in one flight must not lose the table: count it
+            print(f"  error in {job}: {exc!r}", file=sys.stderr, flush=True)
+            outcome = "error"
         obstacle_speed = dict(spec.setting)["obstacles.random.speed"]
-        rows.append(Row(job, float(obstacle_speed), speed, result.outcome))
+        rows.append(Row(job, float(obstacle_speed), speed, outcome))
     return rows
 
 
@@ -144,6 +149,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    import sys
-
     main(sys.argv[1:])

@@ -87,8 +87,9 @@ class Trajectory:
         if k >= last:
             v = self.velocities[last]
             return self.positions[last] + v * (t - self.t_end), v.copy(), np.zeros(2)
-        k = max(k, 0.0)
-        i = int(np.floor(k))
+        if k <= 0.0:
+            return self.positions[0].copy(), self.velocities[0].copy(), self.accelerations[0].copy()
+        i = min(int(np.floor(k)), last - 1)
         w = k - i
         p = (1 - w) * self.positions[i] + w * self.positions[i + 1]
         v = (1 - w) * self.velocities[i] + w * self.velocities[i + 1]

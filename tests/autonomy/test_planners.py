@@ -5,7 +5,13 @@ import pytest
 from autonomy_harness import fly, tracks_at
 
 from autonomy.mapping.grid import OCCUPIED, OccupancyGrid
-from autonomy.planners.base import PlannerLimits, PlanRequest, available, make_planner
+from autonomy.planners.base import (
+    PlannerLimits,
+    PlanRequest,
+    Trajectory,
+    available,
+    make_planner,
+)
 from autonomy.planners.collision import dynamic_gaps
 from autonomy.planners.global_primitives import min_time_heuristic
 from autonomy.planners.min_jerk import evaluate, quintic_coefficients
@@ -146,3 +152,14 @@ def test_local_primitives_dodge_a_fast_obstacle_from_the_side():
     flight = fly(make_planner("local_primitives", LIMITS), (12.0, 10.0), (40.0, 10.0), obstacles)
     assert flight.min_gap > 0.0
     assert flight.reached
+
+
+def test_trajectory_sampling_is_robust_at_its_ends():
+    one = Trajectory(1.0, 0.1, np.array([[2.0, 3.0]]), np.array([[1.0, 0.0]]), np.zeros((1, 2)))
+    assert np.allclose(one.sample(1.0 - 1e-12)[0], [2.0, 3.0])
+    assert np.allclose(one.sample(1.5)[0], [2.5, 3.0])  # coasts past the end
+    two = Trajectory(
+        0.0, 0.1, np.array([[0.0, 0.0], [1.0, 0.0]]), np.zeros((2, 2)), np.zeros((2, 2))
+    )
+    assert np.allclose(two.sample(0.05)[0], [0.5, 0.0])
+    assert np.allclose(two.after(0.1 + 1e-15).sample(0.1)[0], [1.0, 0.0])
