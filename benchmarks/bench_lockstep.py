@@ -181,6 +181,7 @@ def bench_transport(scenario_path: Path) -> None:
     from autonomy.link.base import Setpoint
     from autonomy.link.mavlink import MavlinkLink
     from autonomy.link.perception import PerceptionFeed
+    from autonomy.node import LEAN_STREAMS
     from bridge.zenoh import SessionConfig, open_session
 
     work = _sitl_work_per_step(scenario_path)
@@ -192,6 +193,7 @@ def bench_transport(scenario_path: Path) -> None:
     steps = []
     try:
         link.connect(60.0)
+        link.request_streams(LEAN_STREAMS)  # as `swerve fly` does
         time.sleep(0.5)  # let the perception subscription connect
         answered, t_prev = -1, None
         deadline = time.monotonic() + 4.0
