@@ -33,6 +33,7 @@ MAV_FRAME_LOCAL_NED = 1
 LANDED_ON_GROUND = 1
 COMMAND_RETRIES = 3
 COMMAND_RETRY_PERIOD = 0.5
+READ_SIZE = 4096  # bytes per read on stream links (UDP reads whole datagrams)
 
 # PX4 custom mode (main, sub) -> VehicleStatus.nav_state.
 _NAV_STATES: dict[tuple[int, int], int] = {
@@ -257,6 +258,8 @@ class MavlinkEndpoint:
     def __init__(self, url: str, session: Any, stats: BridgeStats) -> None:
         self.url, self.session, self.stats = url, session, stats
         self.conn = open_connection(url, GCS_SYSTEM_ID, GCS_COMPONENT_ID)
+        self._parser = type(self.conn.mav)(None)  # our own parser: see MavlinkLink._drain
+        self._parser.robust_parsing = True
         self._send_lock = threading.Lock()
         self.vehicles: dict[int, VehicleBridge] = {}
 
@@ -265,28 +268,33 @@ class MavlinkEndpoint:
             write(self.conn.mav)
 
     def drain(self) -> None:
-        while (msg := self.conn.recv_msg()) is not None:
-            if msg.get_srcComponent() != 1:
-                continue
-            sysid = msg.get_srcSystem()
-            bridge = self.vehicles.get(sysid)
-            kind = msg.get_type()
-            if kind == "HEARTBEAT" and msg.autopilot != MAV_AUTOPILOT_PX4:
-                if bridge is not None:  # telemetry came first; it is not PX4 after all
-                    bridge.close()
-                    del self.vehicles[sysid]
-                continue
-            if bridge is None:
-                # A PX4 heartbeat, or odometry before any heartbeat (a lockstepped SITL
-                # holding still until answered): bridge it, so the autonomy can answer.
-                if kind not in ("HEARTBEAT", "ODOMETRY", "LOCAL_POSITION_NED"):
-                    continue
-                name = f"v{sysid - 1}"
-                bridge = VehicleBridge(self.session, self, sysid, name)
-                self.vehicles[sysid] = bridge
-                if name not in self.stats.vehicles:
-                    self.stats.vehicles.append(name)
-            bridge.handle(msg)
+        while data := self.conn.recv(READ_SIZE):
+            for msg in self._parser.parse_buffer(bytes(data)) or ():
+                self._route(msg)
+
+    def _route(self, msg: Any) -> None:
+        """Hand a message to its vehicle's bridge, taking on new PX4 vehicles as they appear."""
+        if msg.get_srcComponent() != 1:
+            return
+        sysid = msg.get_srcSystem()
+        bridge = self.vehicles.get(sysid)
+        kind = msg.get_type()
+        if kind == "HEARTBEAT" and msg.autopilot != MAV_AUTOPILOT_PX4:
+            if bridge is not None:  # telemetry came first; it is not PX4 after all
+                bridge.close()
+                del self.vehicles[sysid]
+            return
+        if bridge is None:
+            # A PX4 heartbeat, or odometry before any heartbeat (a lockstepped SITL holding
+            # still until answered): bridge it, so the autonomy can answer.
+            if kind not in ("HEARTBEAT", "ODOMETRY", "LOCAL_POSITION_NED"):
+                return
+            name = f"v{sysid - 1}"
+            bridge = VehicleBridge(self.session, self, sysid, name)
+            self.vehicles[sysid] = bridge
+            if name not in self.stats.vehicles:
+                self.stats.vehicles.append(name)
+        bridge.handle(msg)
 
     def close(self) -> None:
         for bridge in self.vehicles.values():
