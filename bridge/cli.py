@@ -37,16 +37,22 @@ def run_bridge_command(args: argparse.Namespace) -> int:
     import signal
     import threading
 
+    from bridge.errors import SwerveError
     from bridge.mavlink_zenoh import run_bridge
     from bridge.zenoh import SessionConfig, default_endpoint, open_session
 
     urls = args.connect or [f"udpin://0.0.0.0:{14540 + args.instance}"]
     if args.zenoh:
         config = SessionConfig(connect=(args.zenoh,), router=args.router)
+        session = open_session(config)
     else:
         listen = args.listen or default_endpoint(args.instance)
         config = SessionConfig(listen=(listen,), router=args.router)
-    session = open_session(config)
+        try:
+            session = open_session(config)
+        except SwerveError:  # the hub is taken, e.g. by `swerve sitl`: join it instead
+            config = SessionConfig(connect=(listen,), router=args.router, connect_timeout=3.0)
+            session = open_session(config)
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
