@@ -41,7 +41,9 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--fence", metavar="N0,E0,N1,E1", help="geofence box in local NED (default: the map)"
     )
-    p.add_argument("--record", metavar="FILE.mcap", help="record the flight to MCAP")
+    from bridge.recorder import add_recording_arguments
+
+    add_recording_arguments(p)
     end = p.add_mutually_exclusive_group()
     end.add_argument(
         "--land", dest="land", action="store_true", default=True, help="land (default)"
@@ -106,7 +108,8 @@ def run_fly(args: argparse.Namespace) -> int:
             planner=args.planner or scenario.autonomy.planner,
             gaze=args.gaze or scenario.autonomy.gaze,
             goal=parse_goal(args.goal) if args.goal else None,
-            record=args.record,
+            record=str(args.record) if args.record else None,
+            foxglove=args.foxglove,
         )
         result = fly_once(mission, options, session)
     reason = f" ({result.reason})" if result.reason else ""

@@ -51,7 +51,8 @@ class Mission:
     planner: str
     gaze: str
     goal: tuple[float, float] | None = None  # local NED; default: the scenario's goal
-    record: str | None = None
+    record: str | None = None  # MCAP path
+    foxglove: int | None = None  # serve the flight live on this Foxglove WebSocket port
     id: str = field(default_factory=lambda: uuid.uuid4().hex)
 
     def to_json(self) -> bytes:
@@ -129,7 +130,7 @@ def fly_once(mission: Mission, options: FlyOptions, session: Any) -> FlightResul
             scenario, mission.planner, mission.gaze, goal, session=session, vehicle=options.vehicle
         )
         recorder = None
-        if mission.record:
+        if mission.record or mission.foxglove:
             recorder = start_recorder(mission, session, options.vehicle, link)
             stack.callback(recorder.close)
         node = FlightNode(link, brain, config, feed=feed, log=options.log)
@@ -163,9 +164,10 @@ def start_recorder(mission: Mission, session: Any, vehicle: str, link: Any):
     from bridge.recorder import Recorder, RecordingInfo
 
     scenario = mission.scenario
-    recorder = Recorder.to_file(
+    recorder = Recorder.open(
         mission.record,
-        RecordingInfo(
+        foxglove_port=mission.foxglove,
+        info=RecordingInfo(
             vehicle=vehicle, seed=scenario.seed, planner=mission.planner, gaze=mission.gaze
         ),
     )

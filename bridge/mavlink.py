@@ -165,3 +165,26 @@ def body_to_ned(
     cx, cy, cz = y * vz - z * vy, z * vx - x * vz, x * vy - y * vx
     dx, dy, dz = y * cz - z * cy, z * cx - x * cz, x * cy - y * cx
     return (vx + 2 * (w * cx + dx), vy + 2 * (w * cy + dy), vz + 2 * (w * cz + dz))
+
+
+def split_frames(datagram: bytes) -> list[bytes]:
+    """The MAVLink packets packed back to back in one datagram (v1 and v2, signed or not).
+
+    Used to record each frame on its own; a truncated tail is dropped.
+    """
+    frames = []
+    i, n = 0, len(datagram)
+    while i + 2 <= n:
+        magic = datagram[i]
+        if magic == 0xFD and i + 3 <= n:  # v2: header 10, crc 2, signature 13 if flagged
+            size = 12 + datagram[i + 1] + (13 if datagram[i + 2] & 0x01 else 0)
+        elif magic == 0xFE:  # v1: header 6, crc 2
+            size = 8 + datagram[i + 1]
+        else:
+            i += 1
+            continue
+        if i + size > n:
+            break
+        frames.append(bytes(datagram[i : i + size]))
+        i += size
+    return frames

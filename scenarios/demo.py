@@ -41,6 +41,7 @@ class DemoConfig:
     gcs_port: int = 14550
     wall_timeout: float = 300.0
     quiet: bool = False
+    foxglove: int | None = None  # live view port, served by the autonomy process
 
 
 @dataclass
@@ -167,6 +168,8 @@ def run_demo(config: DemoConfig) -> DemoResult:
             fly_cmd += [flag, value]
     if mcap is not None:
         fly_cmd += ["--record", str(mcap)]
+    if config.foxglove is not None:
+        fly_cmd += ["--foxglove", str(config.foxglove)]
     say(f"demo: {config.scenario.name}: swerve sitl --lockstep + swerve fly, logs in {out}")
     # The autonomy starts first and listens: a lockstepped SITL holds still at t = 0 until the
     # first answer, so the flight does not depend on how fast either process started.

@@ -22,6 +22,14 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--gaze", help="gaze planner (scenario's default)")
     p.add_argument("--no-record", dest="record", action="store_false", help="skip flight.mcap")
     p.add_argument("--timeout", type=float, default=300.0, help="wall-clock limit, s")
+    p.add_argument(
+        "--foxglove",
+        metavar="PORT",
+        type=int,
+        nargs="?",
+        const=8765,
+        help="serve the flight live to Foxglove on ws://127.0.0.1:PORT (default 8765)",
+    )
     p.set_defaults(func=run_demo_command)
 
 
@@ -43,6 +51,7 @@ def run_demo_command(args: argparse.Namespace) -> int:
             gaze=args.gaze,
             record=args.record,
             wall_timeout=args.timeout,
+            foxglove=args.foxglove,
         )
     )
     if result.fly_outcome != result.outcome:  # the autonomy cannot see the truth

@@ -39,6 +39,9 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--zenoh", metavar="ENDPOINT", help="Zenoh endpoint (tcp/127.0.0.1:7447+I)")
     p.add_argument("--router", metavar="ENDPOINT", help="publish through a zenohd router instead")
     p.add_argument("--follow", metavar="URL", help="no own physics: sense around this autopilot")
+    from bridge.recorder import add_recording_arguments
+
+    add_recording_arguments(p)
     p.set_defaults(func=run_sitl)
 
 
@@ -95,11 +98,12 @@ def run_sitl(args: argparse.Namespace) -> int:
 
         return run_follow(scenario, args.follow, args.instance, args.zenoh, args.router)
     node = SitlNode(scenario, config)
-    perception = None
+    perception = recorder = None
     try:
         from sitl.perception_pub import PerceptionService
 
         perception = PerceptionService(node, args.instance, args.zenoh, args.router)
+        recorder = _start_recorder(args, node, scenario, perception.session)
         store = node.autopilot.params
         for name, value in params.items():
             if name not in store:
@@ -111,7 +115,33 @@ def run_sitl(args: argparse.Namespace) -> int:
         node.run()
         print(node.summary(), file=sys.stderr, flush=True)
     finally:
+        if recorder is not None:
+            recorder.close()
         if perception is not None:
             perception.close()
         node.close()
     return 0
+
+
+def _start_recorder(args: argparse.Namespace, node, scenario, session):
+    """`--record` / `--foxglove`: the SITL's own MAVLink traffic plus every Zenoh key."""
+    from bridge.mavlink import split_frames
+    from bridge.recorder import RecordingInfo, recorder_from_args
+    from bridge.zenoh import vehicle_name
+    from sitl.scenario import scenario_to_dict
+
+    vehicle = vehicle_name(args.instance)
+    recorder = recorder_from_args(args, RecordingInfo(vehicle=vehicle, seed=scenario.seed))
+    if recorder is None:
+        return None
+    recorder.record_scenario(scenario_to_dict(scenario))
+    recorder.attach_zenoh(session, vehicle)
+    api = node.links[0]
+
+    def tap(datagram: bytes, _outgoing: bool) -> None:
+        stamp = node.sim.time_us * 1000
+        for frame in split_frames(datagram):
+            recorder.record_mavlink(frame, stamp)
+
+    api.tap = tap
+    return recorder

@@ -161,6 +161,9 @@ class MavlinkLink:
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=1)
         self.mav.robust_parsing = True
+        # Sees every valid datagram received (False) and every datagram sent (True): the
+        # flight recorder's `/mavlink` channel.
+        self.tap: Callable[[bytes, bool], None] | None = None
         if signing_key is not None:
             self._setup_signing(signing_key)
 
@@ -225,6 +228,8 @@ class MavlinkLink:
                 continue
             good.append(msg)
         if good:
+            if self.tap is not None:
+                self.tap(data, False)
             self.remote = addr
             self.stats.received += len(good)
             for msg in good:
@@ -257,6 +262,8 @@ class MavlinkLink:
             self.send_bytes(batch)
 
     def send_bytes(self, buf: bytes) -> None:
+        if self.tap is not None:
+            self.tap(buf, True)
         try:
             self.sock.sendto(buf, self.remote)
             self.stats.sent += 1
