@@ -11,7 +11,10 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
+from pathlib import Path
 from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
+
+import yaml
 
 from bridge.errors import SwerveError
 
@@ -120,6 +123,20 @@ def build(cls: type[T], data: Any, source: str, path: str = "") -> T:
     except ValueError as exc:  # cross-field checks in __post_init__
         prefix = f"{source}: {path}: " if path else f"{source}: "
         raise ConfigError(f"{prefix}{exc}") from None
+
+
+def read_yaml(path: Path, what: str) -> Any:
+    """The data of a YAML file; unreadable or malformed files are one-line errors."""
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read {what} file: {exc.strerror}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise ConfigError(f"{path}: not valid YAML{where}") from None
 
 
 def to_plain(obj: Any) -> Any:

@@ -24,9 +24,8 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
-import yaml
 
-from bridge.config import ConfigError, build, to_plain
+from bridge.config import ConfigError, build, read_yaml, to_plain
 from sitl.motion import ObstacleState
 from sitl.obstacles import generate_obstacles
 from sitl.scenario import (
@@ -139,16 +138,7 @@ def dataset_fingerprint(dataset: Dataset) -> dict:
 
 def load_dataset(path: str | Path) -> Dataset:
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read dataset file: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark else ""
-        raise ConfigError(f"{path}: not valid YAML{where}") from None
+    data = read_yaml(path, "dataset")
     return parse_dataset(data, str(path), default_name=path.stem)
 
 

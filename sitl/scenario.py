@@ -12,7 +12,7 @@ from typing import Any, Literal
 
 import yaml
 
-from bridge.config import ConfigError, bounded, build, to_plain
+from bridge.config import ConfigError, bounded, build, read_yaml, to_plain
 
 Vec2 = tuple[float, float]
 
@@ -135,16 +135,7 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; errors name the file, the key and the value."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read scenario file: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark else ""
-        raise ConfigError(f"{path}: not valid YAML{where}") from None
+    data = read_yaml(path, "scenario")
     return parse_scenario(data, path.name)
 
 
