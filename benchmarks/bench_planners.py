@@ -125,7 +125,8 @@ def main(argv: list[str] | None = None) -> None:
     feasible = mpc_solves - mpc_failed
     print(
         f"  mpc solves: {mpc_solves}, feasible {100 * feasible / max(mpc_solves, 1):.1f} %, "
-        f"braked on slack/check {100 * (mpc_failed - mpc_qp_failed) / max(mpc_solves, 1):.1f} %, "
+        f"no plan (slack or check: escape or brake) "
+        f"{100 * (mpc_failed - mpc_qp_failed) / max(mpc_solves, 1):.1f} %, "
         f"QP failures {100 * mpc_qp_failed / max(mpc_solves, 1):.1f} % (braked)"
     )
 
