@@ -3,8 +3,9 @@
 Inputs: target, start position / velocity / acceleration, occupancy grid and active tracks;
 limits v_max, a_max and the vehicle radius. Output: a time-parameterised `Trajectory` of
 position, velocity and acceleration. `Planner.plan` wraps each algorithm's `_plan` with the
-paper's deadlock rule (10 failed replans in a row at zero velocity) and a braking fallback,
-so an unavoidable situation is reported, never flown into blindly.
+paper's deadlock rule (10 failed replans in a row at zero velocity) and a fallback: braking,
+unless the planner's `_fallback` offers a checked escape. Either way the cycle is reported as
+`no_plan`, so an unavoidable situation is reported, never flown into blindly.
 
 A planner is one module `autonomy/planners/<name>.py` that decorates its class with
 `@register("<name>")`; `make_planner(name, limits)` imports it on demand.
