@@ -72,8 +72,8 @@ def run_fly(args: argparse.Namespace) -> int:
     import threading
 
     from autonomy.mission import FlyOptions, Mission, fly_once, serve, summary
+    from bridge.scenario import default_scenario, load_scenario
     from bridge.zenoh import SessionConfig, open_session, vehicle_name
-    from sitl.scenario import default_scenario, load_scenario
 
     scenario = load_scenario(args.scenario) if args.scenario else default_scenario()
     args.connect = args.connect or f"udpin://0.0.0.0:{14540 + args.instance}"

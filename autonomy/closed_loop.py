@@ -17,10 +17,10 @@ from typing import Literal
 
 import numpy as np
 
-from autonomy.stack import AvoidanceStack, Command, Estimate, StackConfig
+from autonomy.stack import AvoidanceStack, Command, Estimate, stack_config
+from bridge.scenario import Scenario
 from sitl.control import Setpoint
 from sitl.params import McParams
-from sitl.scenario import Scenario
 from sitl.sensor import RaySensor
 from sitl.vehicle import Vehicle
 from sitl.world import World
@@ -44,25 +44,6 @@ class FlightResult:
             f"{self.outcome} after {self.time:.1f} s, path {self.path_length:.1f} m, "
             f"min clearance {self.min_clearance:.2f} m"
         )
-
-
-def stack_config(scenario: Scenario, planner: str | None, gaze: str | None) -> StackConfig:
-    """The stack configuration a scenario implies (its planner pair unless overridden)."""
-    v, s = scenario.vehicle, scenario.sensor
-    return StackConfig.for_vehicle(
-        goal=v.goal,
-        planner=planner or scenario.autonomy.planner,
-        gaze=gaze or scenario.autonomy.gaze,
-        map_size=scenario.map.size,
-        resolution=scenario.map.resolution,
-        max_speed=v.max_speed,
-        max_accel=v.max_accel,
-        radius=v.radius,
-        max_yaw_rate=v.max_yaw_rate,
-        fov_deg=s.fov_deg,
-        sensor_range=s.range,
-        dt=scenario.run.dt,
-    )
 
 
 class _Kinematic:

@@ -23,8 +23,8 @@ import yaml
 
 from autonomy.node import FlightResult
 from bridge.errors import SwerveError
+from bridge.scenario import Scenario, parse_scenario, scenario_to_dict
 from bridge.zenoh import vehicle_key
-from sitl.scenario import Scenario, parse_scenario, scenario_to_dict
 
 MISSION_KEY = "autonomy/mission"
 ALIVE_KEY = "autonomy/alive"  # a liveliness token while the mission server is up

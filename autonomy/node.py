@@ -498,8 +498,7 @@ class StackBrain(Brain):
             self._publisher = TypedPublisher(session, vehicle, PLAN)
 
     def configure(self, limits: Limits) -> None:
-        from autonomy.closed_loop import stack_config
-        from autonomy.stack import AvoidanceStack
+        from autonomy.stack import AvoidanceStack, stack_config
 
         base = stack_config(self.scenario, self.planner, self.gaze)
         config = replace(

@@ -23,6 +23,7 @@ from autonomy.planners.base import (
     Trajectory,
     make_planner,
 )
+from bridge.scenario import Scenario
 from bridge.schemas.perception import Detections, Scan
 
 
@@ -196,3 +197,22 @@ class AvoidanceStack:
     def _coast(self, time: float) -> Tracks:
         """Tracks predicted to `time` when no detection message came this cycle."""
         return self.tracker.update(Detections(stamp=time), time)
+
+
+def stack_config(scenario: Scenario, planner: str | None, gaze: str | None) -> StackConfig:
+    """The stack configuration a scenario implies (its planner pair unless overridden)."""
+    v, s = scenario.vehicle, scenario.sensor
+    return StackConfig.for_vehicle(
+        goal=v.goal,
+        planner=planner or scenario.autonomy.planner,
+        gaze=gaze or scenario.autonomy.gaze,
+        map_size=scenario.map.size,
+        resolution=scenario.map.resolution,
+        max_speed=v.max_speed,
+        max_accel=v.max_accel,
+        radius=v.radius,
+        max_yaw_rate=v.max_yaw_rate,
+        fov_deg=s.fov_deg,
+        sensor_range=s.range,
+        dt=scenario.run.dt,
+    )

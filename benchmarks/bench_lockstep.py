@@ -92,8 +92,8 @@ def _fly(scenario_path: Path, lockstep: bool, goal=None):
     from autonomy.link.mavlink import MavlinkLink
     from autonomy.link.perception import PerceptionFeed
     from autonomy.node import FlightNode, NodeConfig, StackBrain
+    from bridge.scenario import load_scenario
     from bridge.zenoh import SessionConfig, open_session
-    from sitl.scenario import load_scenario
 
     sc = load_scenario(scenario_path)
     v = sc.vehicle
@@ -148,10 +148,10 @@ def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
     """Wall time of the SITL's own work for one lockstep period, in-process: physics, world,
     sensor, autopilot, telemetry encoding and sending, perception publishing."""
     from autonomy.node import LEAN_STREAMS
+    from bridge.scenario import load_scenario
     from bridge.zenoh import SessionConfig, open_session
     from sitl.node import NodeConfig, SitlNode
     from sitl.perception_pub import attach_to_node
-    from sitl.scenario import load_scenario
 
     node = SitlNode(load_scenario(scenario_path), NodeConfig(instance=INSTANCE, lockstep=True,
                                                              gcs_port=GCS_PORT))  # fmt: skip
@@ -232,7 +232,7 @@ def bench_round_trips() -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "s.yaml"
-        from sitl.scenario import default_scenario, scenario_to_dict
+        from bridge.scenario import default_scenario, scenario_to_dict
 
         path.write_text(yaml.safe_dump(scenario_to_dict(default_scenario())))
         link = MavlinkLink(f"udpin://127.0.0.1:{14540 + INSTANCE}")
@@ -314,7 +314,7 @@ def bench_real_time(scenario_path: Path) -> None:
 
 
 def main() -> None:
-    from sitl.scenario import default_scenario, scenario_to_dict
+    from bridge.scenario import default_scenario, scenario_to_dict
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "default.yaml"

@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from autonomy.closed_loop import run_closed_loop, stack_config
+from autonomy.closed_loop import run_closed_loop
 from autonomy.gaze.base import GazeRequest, available, make_gaze
-from autonomy.stack import AvoidanceStack
-from sitl.scenario import Scenario, apply_overrides, default_scenario, parse_scenario
-from sitl.scenario import scenario_to_dict as to_dict
+from autonomy.stack import AvoidanceStack, stack_config
+from bridge.scenario import Scenario, apply_overrides, default_scenario, parse_scenario
+from bridge.scenario import scenario_to_dict as to_dict
 
 SEARCH_TIMES: list[float] = []
 TARGETS_MS = {

@@ -18,10 +18,10 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from benchmarks.timing import summary_ms, summary_us
 from bridge.recorder import Recorder, RecordingInfo
+from bridge.scenario import default_scenario, scenario_to_dict
 from bridge.schemas import VehicleOdometry
 from scenarios.analyze import analyze
 from scenarios.flight_log import load_flight
-from sitl.scenario import default_scenario, scenario_to_dict
 
 MESSAGES = 200_000
 TELEMETRY_HZ = 250  # PX4's offboard link sends ~300 frames/s

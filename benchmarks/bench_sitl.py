@@ -109,8 +109,8 @@ def bench_speed(speed: float = 50.0, window: float = 5.0) -> None:
 
 
 def bench_latency(samples: int = 300) -> None:
+    from bridge.scenario import default_scenario
     from sitl.node import NodeConfig, SitlNode
-    from sitl.scenario import default_scenario
 
     node = SitlNode(default_scenario(), NodeConfig(instance=INSTANCE, gcs_port=GCS_PORT))
     arrivals: dict[float, float] = {}

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from benchmarks.timing import summary_us, time_calls
-from sitl.scenario import parse_scenario
+from bridge.scenario import parse_scenario
 from sitl.sensor import RaySensor
 from sitl.world import World
 

@@ -26,9 +26,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from bridge.config import ConfigError, build, read_yaml, to_plain
-from sitl.motion import ObstacleState
-from sitl.obstacles import generate_obstacles
-from sitl.scenario import (
+from bridge.scenario import (
     AutonomyConfig,
     ObstacleItem,
     Scenario,
@@ -37,6 +35,8 @@ from sitl.scenario import (
     parse_scenario,
     scenario_to_dict,
 )
+from sitl.motion import ObstacleState
+from sitl.obstacles import generate_obstacles
 
 Vec2 = tuple[float, float]
 Combination = AutonomyConfig  # one planner x gaze pair

@@ -22,8 +22,8 @@ import numpy as np
 import yaml
 
 from bridge.errors import SwerveError
+from bridge.scenario import Scenario, scenario_to_dict
 from bridge.schemas.truth import SimTruth
-from sitl.scenario import Scenario, scenario_to_dict
 
 STOP_GRACE = 5.0  # s for a process to exit after SIGINT before it is killed
 LOCKSTEP_TIMEOUT = 10.0  # wall s the SITL waits for the autonomy before running on its own

@@ -36,8 +36,8 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
 def run_demo_command(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from bridge.scenario import default_scenario, load_scenario
     from scenarios.demo import DemoConfig, run_demo
-    from sitl.scenario import default_scenario, load_scenario
 
     scenario = load_scenario(args.scenario) if args.scenario else default_scenario()
     result = run_demo(

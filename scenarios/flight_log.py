@@ -27,6 +27,7 @@ from bridge.channels import (
     SCENARIO_TOPIC,
 )
 from bridge.errors import SwerveError
+from bridge.scenario import Scenario, parse_scenario
 from bridge.schemas import Plan, SimTruth, VehicleStatus
 from bridge.schemas.codec import SchemaDecodeError
 from bridge.schemas.registry import (
@@ -36,7 +37,6 @@ from bridge.schemas.registry import (
     VEHICLE_ODOMETRY,
     VEHICLE_STATUS,
 )
-from sitl.scenario import Scenario, parse_scenario
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 

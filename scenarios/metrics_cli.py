@@ -55,9 +55,9 @@ def _survivability(args: argparse.Namespace) -> int:
     import dataclasses
     import json
 
+    from bridge.scenario import load_scenario
     from scenarios.metrics.base import MapView
     from scenarios.metrics.survivability import DENSE, SPARSE, survivability
-    from sitl.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     if args.seed is not None:

@@ -66,10 +66,10 @@ def run_sitl(args: argparse.Namespace) -> int:
     import sys
 
     from bridge.errors import SwerveError
+    from bridge.scenario import default_scenario, load_scenario
     from sitl.autopilot.geo import Home, parse_home
     from sitl.endpoint import signing_secret
     from sitl.node import NodeConfig, SitlNode
-    from sitl.scenario import default_scenario, load_scenario
 
     if not args.speed > 0 or args.speed > 1000:
         raise SwerveError(f"--speed: expected a factor in (0, 1000], got {args.speed}")
@@ -127,8 +127,8 @@ def _start_recorder(args: argparse.Namespace, node, scenario, session):
     """`--record` / `--foxglove`: the SITL's own MAVLink traffic plus every Zenoh key."""
     from bridge.mavlink import split_frames
     from bridge.recorder import RecordingInfo, recorder_from_args
+    from bridge.scenario import scenario_to_dict
     from bridge.zenoh import vehicle_name
-    from sitl.scenario import scenario_to_dict
 
     vehicle = vehicle_name(args.instance)
     recorder = recorder_from_args(args, RecordingInfo(vehicle=vehicle, seed=scenario.seed))

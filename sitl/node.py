@@ -25,13 +25,13 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.scenario import Scenario
 from sitl.autopilot.autopilot import Autopilot
 from sitl.autopilot.geo import Home
 from sitl.autopilot.streams import API_RATES, GCS_RATES
 from sitl.autopilot.telemetry import BUILDERS
 from sitl.clock import LockstepClock, RealTimeClock
 from sitl.endpoint import MavlinkLink, instance_links
-from sitl.scenario import Scenario
 from sitl.simulation import PHYSICS_US, Simulation, StepInfo
 
 MAX_CHUNK_US = 20_000  # the commander runs at least at 50 Hz of simulation time

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from bridge.config import ConfigError
+from bridge.scenario import RandomObstacles, Scenario
 from sitl.motion.base import ObstacleState
-from sitl.scenario import RandomObstacles, Scenario
 
 _MAX_TRIES_PER_OBSTACLE = 2000
 

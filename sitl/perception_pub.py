@@ -26,11 +26,11 @@ import numpy as np
 import yaml
 
 from bridge.errors import SwerveError
+from bridge.scenario import Scenario, parse_scenario
 from bridge.schemas.perception import Detections, Scan
 from bridge.schemas.registry import DETECTIONS, SCAN, TRUTH
 from bridge.schemas.truth import CollisionEvent, SimTruth, VehicleTruth
 from bridge.zenoh import TypedPublisher, vehicle_key
-from sitl.scenario import Scenario, parse_scenario
 from sitl.sensor import RaySensor
 from sitl.world import World
 
@@ -276,7 +276,7 @@ def request_reset(session: Any, vehicle: str, scenario: Scenario, timeout: float
     """Ask a running SITL to reset to `scenario` (the batch runner's per-trial reset)."""
     import json
 
-    from sitl.scenario import scenario_to_dict
+    from bridge.scenario import scenario_to_dict
 
     key = vehicle_key(vehicle, RESET_KEY)
     payload = json.dumps(scenario_to_dict(scenario)).encode()

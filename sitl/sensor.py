@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
+from bridge.scenario import SensorConfig
 from bridge.schemas.perception import Detection, Detections, Scan
-from sitl.scenario import SensorConfig
 from sitl.world import World
 
 KIND_NONE, KIND_STATIC, KIND_DYNAMIC = 0, 1, 2

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bridge.scenario import Scenario
 from sitl.control import Setpoint
 from sitl.motion import ObstacleState
 from sitl.params import McParams, SihParams
-from sitl.scenario import Scenario
 from sitl.sensor import RaySensor, Scan
 from sitl.vehicle import Vehicle, VehicleState
 from sitl.world import Collision, World

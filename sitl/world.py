@@ -10,9 +10,9 @@ from typing import Literal
 
 import numpy as np
 
+from bridge.scenario import MapConfig, Scenario
 from sitl.motion import MotionModel, ObstacleState, make_motion_model
 from sitl.obstacles import generate_obstacles
-from sitl.scenario import MapConfig, Scenario
 
 
 @dataclass(frozen=True)

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bridge.scenario import Scenario
 from scenarios.metrics.rollout import obstacle_rollout
 from sitl.motion import ObstacleState
 from sitl.obstacles import generate_obstacles
-from sitl.scenario import Scenario
 from sitl.world import StaticMap
 
 _EPS = 1e-9

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from bridge.errors import SwerveError
+from bridge.scenario import Scenario
 from scenarios.datasets import (
     Dataset,
     MapSpec,
@@ -18,7 +19,6 @@ from scenarios.datasets import (
     trial_scenario,
 )
 from scenarios.runner.store import FlightStore
-from sitl.scenario import Scenario
 
 DATASET_COPY = "dataset.yaml"
 

@@ -18,6 +18,7 @@ import yaml
 
 from autonomy.mission import Mission, request_mission, server_alive
 from bridge.errors import SwerveError
+from bridge.scenario import Scenario, default_scenario, scenario_to_dict
 from bridge.zenoh import SessionConfig, default_endpoint, open_session, vehicle_name
 from scenarios.analyze import analyze_file
 from scenarios.demo import vehicle_params
@@ -25,7 +26,6 @@ from scenarios.runner.lifetime import die_with_parent
 from scenarios.runner.plan import FlightTask
 from scenarios.runner.store import FlightRow
 from sitl.perception_pub import request_reset
-from sitl.scenario import Scenario, default_scenario, scenario_to_dict
 
 LOCKSTEP_TIMEOUT_S = 5.0  # wall seconds the SITL waits for the autonomy before running free
 START_TIMEOUT_S = 90.0  # first start compiles the physics kernels on a cold cache

@@ -3,7 +3,7 @@ from __future__ import annotations
 import numpy as np
 
 from autonomy.closed_loop import run_closed_loop
-from sitl.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
+from bridge.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
 
 
 def _easy_map(seed: int, **extra) -> object:

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.scenario import Scenario
 from bridge.schemas import (
     Plan,
     TrackedObstacles,
@@ -42,7 +43,6 @@ from bridge.schemas.registry import (
     VEHICLE_STATUS,
 )
 from sitl.perception_pub import ContactTracker, Pose, sense
-from sitl.scenario import Scenario
 from sitl.sensor import RaySensor
 from sitl.world import World
 

@@ -20,10 +20,10 @@ from bridge.channels import FORMAT_VERSION, MAVLINK_TOPIC, SCENARIO_TOPIC
 from bridge.errors import SwerveError
 from bridge.recorder import McapSink, Recorder, RecordingInfo
 from bridge.recover import recover
+from bridge.scenario import parse_scenario, scenario_to_dict
 from bridge.schemas import TOPICS, SimTruth, VehicleTruth
 from bridge.schemas.registry import TRUTH
 from bridge.zenoh import SessionConfig, TypedPublisher, open_session
-from sitl.scenario import parse_scenario, scenario_to_dict
 
 SCENARIO = parse_scenario(
     {

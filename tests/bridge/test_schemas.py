@@ -172,7 +172,7 @@ def test_schemas_are_readable_by_foxglove(suffix: str) -> None:
 
 
 def test_scenario_schema_is_readable_by_foxglove_and_matches() -> None:
-    from sitl.scenario import default_scenario, scenario_to_dict
+    from bridge.scenario import default_scenario, scenario_to_dict
 
     check_foxglove_readable(SCENARIO_SCHEMA)
     check_schema(json.loads(json.dumps(scenario_to_dict(default_scenario()))), SCENARIO_SCHEMA)

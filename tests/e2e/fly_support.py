@@ -18,9 +18,9 @@ from pathlib import Path
 
 import yaml
 
+from bridge.scenario import Scenario, scenario_to_dict
 from bridge.schemas.truth import SimTruth
 from bridge.zenoh import SessionConfig, TypedSubscriber, open_session
-from sitl.scenario import Scenario, scenario_to_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 SWERVE = [sys.executable, "-m", "scenarios.cli"]

@@ -7,9 +7,9 @@ import time
 
 from fly_support import Process, sitl_args, summary, watch_truth, write_scenario
 
+from bridge.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
 from bridge.schemas.fmu import VehicleCommand
 from bridge.zenoh import send_command
-from sitl.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
 
 INSTANCE, ZENOH, GCS_PORT = 23, "tcp/127.0.0.1:17523", 14723
 GOAL = (20.0, 12.0)

@@ -18,7 +18,7 @@ from fly_support import (
     write_scenario,
 )
 
-from sitl.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
+from bridge.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
 
 ZENOH = "tcp/127.0.0.1:{}"
 

@@ -15,8 +15,8 @@ import time
 from fly_support import Process, sitl_args, watch_truth, write_scenario
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.scenario import default_scenario
 from bridge.zenoh import Latest
-from sitl.scenario import default_scenario
 
 EXTERNAL, FOLLOWER = 26, 27
 EXT_ZENOH, ZENOH, GCS_PORT = "tcp/127.0.0.1:17526", "tcp/127.0.0.1:17527", 14726

@@ -9,8 +9,8 @@ import time
 from fly_support import Process, sitl_args, watch_truth, write_scenario
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.scenario import ObstaclesConfig, RandomObstacles, default_scenario
 from sitl.perception_pub import request_reset
-from sitl.scenario import ObstaclesConfig, RandomObstacles, default_scenario
 
 INSTANCE, ZENOH, GCS_PORT = 21, "tcp/127.0.0.1:17521", 14721
 

@@ -10,7 +10,7 @@ import time
 
 from fly_support import HOLD_MODE, Gcs, Process, fly_args, sitl_args, watch_truth, write_scenario
 
-from sitl.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
+from bridge.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
 
 INSTANCE, ZENOH, GCS_PORT = 24, "tcp/127.0.0.1:17524", 14724
 START = (4.0, 4.0)

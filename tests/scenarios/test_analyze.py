@@ -17,12 +17,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bridge"))
 from synthetic_flight import FlightScript, FlightTruth, fly
 
 from bridge.recorder import Recorder, RecordingInfo
+from bridge.scenario import Scenario, parse_scenario, scenario_to_dict
 from bridge.schemas.registry import TRAJECTORY_SETPOINT, VEHICLE_STATUS
 from scenarios.analyze import analyze, analyze_file
 from scenarios.analyze_plot import PLOT_SIZE
 from scenarios.cli import main
 from scenarios.flight_log import load_flight
-from sitl.scenario import Scenario, parse_scenario, scenario_to_dict
 
 
 def scenario(**overrides: object) -> Scenario:

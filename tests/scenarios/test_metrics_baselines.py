@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from bridge.scenario import parse_scenario
 from scenarios.datasets import expand_maps, load_dataset
 from scenarios.metrics import all_metrics, get_metric
 from scenarios.metrics.base import MapView
@@ -21,7 +22,6 @@ from scenarios.metrics.traversability import (
     traversability,
 )
 from scenarios.metrics.vo import SPARSE, feasible_share, vo_feasibility
-from sitl.scenario import parse_scenario
 
 
 def _view(items: list[dict], walls: bool = True, size=(50.0, 50.0), **random) -> MapView:

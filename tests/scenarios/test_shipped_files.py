@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from bridge.scenario import load_scenario
 from scenarios.datasets import expand_maps, load_dataset
-from sitl.scenario import load_scenario
 from sitl.world import World
 
 ROOT = Path(__file__).resolve().parents[2] / "scenarios"

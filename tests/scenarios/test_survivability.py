@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 import pytest
 
+from bridge.scenario import parse_scenario
 from scenarios.metrics.base import MapView, sample_axis
 from scenarios.metrics.rollout import constant_velocity_positions
 from scenarios.metrics.survivability import DENSE, SPARSE, survivability
 from sitl.motion import make_motion_model, rollout
-from sitl.scenario import parse_scenario
 from sitl.world import World
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sitl.scenario import parse_scenario
+from bridge.scenario import parse_scenario
 from sitl.sensor import KIND_DYNAMIC, KIND_STATIC, RaySensor, ray_offsets
 from sitl.world import World
 

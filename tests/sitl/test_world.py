@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bridge.config import ConfigError
+from bridge.scenario import parse_scenario
 from sitl.motion import ObstacleState, make_motion_model, rollout
 from sitl.obstacles import generate_obstacles
-from sitl.scenario import parse_scenario
 from sitl.world import World
 
 

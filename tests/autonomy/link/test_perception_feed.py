@@ -8,9 +8,9 @@ import pytest
 
 from autonomy.link.perception import PerceptionFeed
 from bridge.errors import SwerveError
+from bridge.scenario import default_scenario
 from bridge.zenoh import Latest, SessionConfig, open_session
 from sitl.perception_pub import PerceptionPublisher, Pose, request_reset
-from sitl.scenario import default_scenario
 from sitl.sensor import RaySensor
 from sitl.world import World
 

@@ -8,10 +8,10 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.scenario import Scenario
 from sitl.autopilot.autopilot import Autopilot
 from sitl.autopilot.geo import Home
 from sitl.autopilot.streams import API_RATES, GCS_RATES
-from sitl.scenario import Scenario
 from sitl.simulation import Simulation
 
 NAN = math.nan

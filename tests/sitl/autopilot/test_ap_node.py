@@ -7,10 +7,10 @@ import math
 from ap_harness import Harness
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.scenario import parse_scenario
 from sitl.autopilot import modes
 from sitl.autopilot.commander import BOOT_TIME
 from sitl.node import NodeConfig, SitlNode
-from sitl.scenario import parse_scenario
 from sitl.simulation import StepInfo
 
 INSTANCE, GCS_PORT = 19, 14669

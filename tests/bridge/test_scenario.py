@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from bridge.config import ConfigError
-from sitl.scenario import (
+from bridge.scenario import (
     apply_overrides,
     default_scenario,
     dump_scenario,
