@@ -189,6 +189,19 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
     routes time out long-held queries; the outcome of the flight is then published on
     `swerve/<v>/autonomy/result` with the mission's id.
     """
+    # Load the whole stack before announcing ourselves, so the first mission starts as fast
+    # as the others (a lockstepped SITL waits for it from the moment it is reset).
+    import importlib
+
+    import autonomy.link.mavlink
+    import autonomy.node  # noqa: F401
+    from autonomy.gaze.base import available as gazes
+    from autonomy.planners.base import available as planners
+
+    for package, names in (("planners", planners()), ("gaze", gazes())):
+        for name in names:
+            importlib.import_module(f"autonomy.{package}.{name}")
+
     pending: queue.Queue = queue.Queue()
     key = vehicle_key(options.vehicle, MISSION_KEY)
     results = session.declare_publisher(vehicle_key(options.vehicle, RESULT_KEY))

@@ -27,7 +27,10 @@ from scenarios.runner.plan import FlightTask
 from scenarios.runner.store import FlightRow
 from sitl.perception_pub import request_reset
 
-LOCKSTEP_TIMEOUT_S = 5.0  # wall seconds the SITL waits for the autonomy before running free
+# Wall seconds a lockstepped SITL waits for the autonomy before it runs free. Between the
+# per-trial reset and the first setpoint the autonomy sets up the flight (imports, solver
+# set-up, link); if the SITL ran free in that gap the flight would depend on machine load.
+LOCKSTEP_TIMEOUT_S = 30.0
 START_TIMEOUT_S = 90.0  # first start compiles the physics kernels on a cold cache
 WALL_PER_SIM_SECOND = 2.0  # generous: lockstep flights run far faster than real time
 STOP_GRACE_S = 5.0
