@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize, stats
+from scipy.special import expit
 
 
 @dataclass(frozen=True)
@@ -178,7 +179,7 @@ def score_metric(
 
 
 def _logistic(s: np.ndarray, a: float, b: float) -> np.ndarray:
-    return 1.0 / (1.0 + np.exp(-(a + b * s)))
+    return expit(a + b * s)  # no overflow warnings for steep fits
 
 
 def fit_success_curve(survivability: np.ndarray, success: np.ndarray) -> SuccessCurve:
