@@ -7,21 +7,16 @@ saw. Arrays stay NumPy in memory and become JSON lists on the wire.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
 
-
-def _array(values: object, dtype: type) -> np.ndarray:
-    array = np.asarray(values, dtype=dtype)
-    array.setflags(write=False)
-    return array
+from bridge.schemas.codec import JsonMessage, frozen_array
 
 
 @dataclass(frozen=True, eq=False)
-class Scan:
+class Scan(JsonMessage):
     """One sweep of a planar range sensor, in the 2D map frame (x north, y east).
 
     `angles` are absolute map-frame ray directions (rad, from +x toward +y), so a consumer
@@ -37,9 +32,9 @@ class Scan:
     max_range: float = 8.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "angles", _array(self.angles, np.float64))
-        object.__setattr__(self, "ranges", _array(self.ranges, np.float64))
-        object.__setattr__(self, "hits", _array(self.hits, np.bool_))
+        object.__setattr__(self, "angles", frozen_array(self.angles, np.float64))
+        object.__setattr__(self, "ranges", frozen_array(self.ranges, np.float64))
+        object.__setattr__(self, "hits", frozen_array(self.hits, np.bool_))
         object.__setattr__(self, "origin", (float(self.origin[0]), float(self.origin[1])))
         if not (self.angles.shape == self.ranges.shape == self.hits.shape):
             raise ValueError("Scan: angles, ranges and hits must have the same length")
@@ -74,13 +69,6 @@ class Scan:
             max_range=float(data.get("max_range", 8.0)),
         )
 
-    def to_json(self) -> bytes:
-        return json.dumps(self.to_dict(), separators=(",", ":")).encode()
-
-    @classmethod
-    def from_json(cls, payload: bytes | str) -> Scan:
-        return cls.from_dict(json.loads(payload))
-
     JSON_SCHEMA: ClassVar[dict] = {
         "title": "swerve.Scan",
         "type": "object",
@@ -113,7 +101,7 @@ class Detection:
 
 
 @dataclass(frozen=True)
-class Detections:
+class Detections(JsonMessage):
     """Every obstacle in the field of view at `stamp`, with no ground-truth identity."""
 
     stamp: float
@@ -134,13 +122,6 @@ class Detections:
             stamp=float(data["stamp"]),
             items=tuple(Detection.from_dict(d) for d in data.get("items", ())),
         )
-
-    def to_json(self) -> bytes:
-        return json.dumps(self.to_dict(), separators=(",", ":")).encode()
-
-    @classmethod
-    def from_json(cls, payload: bytes | str) -> Detections:
-        return cls.from_dict(json.loads(payload))
 
     JSON_SCHEMA: ClassVar[dict] = {
         "title": "swerve.Detections",
