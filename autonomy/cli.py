@@ -6,6 +6,8 @@ import argparse
 
 from bridge.errors import SwerveError
 
+TERM_GRACE_S = 5.0  # `fly --serve`: seconds from SIGTERM to a forced exit
+
 PLANNERS = ("global_primitives", "local_primitives", "mpc")
 GAZES = ("lookahead", "lookgoal", "rotating", "finean", "owl", "fullrange")
 
@@ -68,6 +70,7 @@ def parse_goal(text: str) -> tuple[float, float]:
 
 def run_fly(args: argparse.Namespace) -> int:
     import contextlib
+    import os
     import signal
     import threading
 
@@ -95,8 +98,13 @@ def run_fly(args: argparse.Namespace) -> int:
             stop = threading.Event()
 
             def on_term(_signum: int, _frame: object) -> None:
-                # End the flight in the air the way Ctrl-C does (hand back to Hold), then exit.
+                # End the flight in the air the way Ctrl-C does (hand back to Hold), then exit;
+                # a process that cannot wind down in time must not linger and keep answering
+                # missions on the vehicle's keys.
                 stop.set()
+                deadline = threading.Timer(TERM_GRACE_S, os._exit, args=(143,))
+                deadline.daemon = True
+                deadline.start()
                 signal.raise_signal(signal.SIGINT)
 
             signal.signal(signal.SIGTERM, on_term)

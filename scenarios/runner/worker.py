@@ -8,6 +8,7 @@ asks the autonomy to fly it with the trial's planner and gaze and to record it
 
 from __future__ import annotations
 
+import signal
 import socket
 import subprocess
 import sys
@@ -32,7 +33,7 @@ from sitl.perception_pub import request_reset
 # set-up, link); if the SITL ran free in that gap the flight would depend on machine load.
 LOCKSTEP_TIMEOUT_S = 30.0
 START_TIMEOUT_S = 90.0  # first start compiles the physics kernels on a cold cache
-WALL_PER_SIM_SECOND = 2.0  # generous: lockstep flights run far faster than real time
+WALL_PER_SIM_SECOND = 1.0  # lockstep flights run far faster than real time; free-run is 1x
 STOP_GRACE_S = 5.0
 PORTS_TIMEOUT_S = 20.0
 RETRIES = 1
@@ -98,10 +99,10 @@ class FlightWorker:
         )  # fmt: skip
         self._procs = [
             subprocess.Popen(
-                sitl, stdout=sitl_log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent
+                sitl, stdout=sitl_log, stderr=subprocess.STDOUT, preexec_fn=_die_with_worker
             ),
             subprocess.Popen(
-                fly, stdout=fly_log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent
+                fly, stdout=fly_log, stderr=subprocess.STDOUT, preexec_fn=_die_with_worker
             ),
         ]
         self._session = open_session(SessionConfig(connect=(self.endpoint,)))
@@ -204,6 +205,12 @@ class FlightWorker:
         print(message, file=sys.stderr, flush=True)
         with (self.directory / "errors.log").open("a") as handle:
             handle.write(message + "\n")
+
+
+def _die_with_worker() -> None:
+    # SIGKILL, not SIGTERM: a pair left behind by a dead worker would answer the next
+    # batch's missions on the same Zenoh hub, and nothing is in the air worth landing.
+    die_with_parent(signal.SIGKILL)
 
 
 def _port_free(port: int, kind: int) -> bool:

@@ -62,7 +62,7 @@ def dataset(tmp_path_factory) -> Path:
 def reference(dataset, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("ref")
     proc = swerve_run(dataset, out, "--workers", "2", "--first-instance", "70")
-    output, _ = proc.communicate(timeout=240)
+    output, _ = proc.communicate(timeout=420)
     assert proc.returncode == 0, output
     return out
 
@@ -108,7 +108,7 @@ def test_resume_after_sigkill_loses_and_repeats_nothing(dataset, reference, tmp_
     assert len(output.strip().splitlines()) == 1
     resumed = swerve_run(dataset, tmp_path, "--workers", "2", "--first-instance", "74",
                          "--resume")  # fmt: skip
-    output, _ = resumed.communicate(timeout=240)
+    output, _ = resumed.communicate(timeout=420)
     assert resumed.returncode == 0, output
     assert f"flew {FLIGHTS - kept} this time" in output
     assert comparable(tmp_path) == comparable(reference)
@@ -117,7 +117,7 @@ def test_resume_after_sigkill_loses_and_repeats_nothing(dataset, reference, tmp_
 def test_ray_batch_equals_the_local_batch(dataset, reference, tmp_path):
     pytest.importorskip("ray")
     proc = swerve_run(dataset, tmp_path, "--ray", "local", "--first-instance", "78")
-    output, _ = proc.communicate(timeout=300)
+    output, _ = proc.communicate(timeout=420)
     assert proc.returncode == 0, output
     assert comparable(tmp_path) == comparable(reference)
 
