@@ -7,6 +7,7 @@ multi-machine cluster that directory must be shared (NFS or similar).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
@@ -16,6 +17,8 @@ from scenarios.runner.store import FlightRow
 
 
 def _import_ray():
+    # A batch runner has no business phoning home; users can still opt in explicitly.
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     try:
         import ray
     except ImportError:
