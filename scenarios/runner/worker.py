@@ -47,13 +47,21 @@ def _fmt(point: tuple[float, float]) -> str:
     return f"{point[0]:g},{point[1]:g}"
 
 
-def error_row(task: FlightTask, reason: str) -> FlightRow:
-    """The row of a flight that could not be flown; the reason is in DIR/errors.log."""
+def _row(
+    task: FlightTask, outcome: str, time_s: float, path_m: float, clearance_m: float
+) -> FlightRow:
+    """A `flights.csv` row: the trial's own columns plus what the flight gave."""
     t = task.trial
     return FlightRow(
         t.map_id, t.trial, t.planner, t.gaze, _fmt(t.start), _fmt(t.goal), t.max_speed,
-        "error", float("nan"), float("nan"), float("nan"), task.log,
+        outcome, time_s, path_m, clearance_m, task.log,
     )  # fmt: skip
+
+
+def error_row(task: FlightTask) -> FlightRow:
+    """The row of a flight that could not be flown; the reason is in DIR/errors.log."""
+    nan = float("nan")
+    return _row(task, "error", nan, nan, nan)
 
 
 class FlightWorker:
@@ -195,7 +203,7 @@ class FlightWorker:
             except Exception as exc:  # one bad flight must not end the batch
                 self._note(task, attempt, exc)
                 self.restart()
-        return error_row(task, "failed after retries")
+        return error_row(task)
 
     def _note(self, task: FlightTask, attempt: int, exc: Exception) -> None:
         message = (
@@ -227,18 +235,4 @@ def _port_free(port: int, kind: int) -> bool:
 def row_from_log(task: FlightTask, log: Path) -> FlightRow:
     """The `flights.csv` row of one flight, recomputed from its MCAP log."""
     report = analyze_file(log)
-    t = task.trial
-    return FlightRow(
-        map_id=t.map_id,
-        trial=t.trial,
-        planner=t.planner,
-        gaze=t.gaze,
-        start=_fmt(t.start),
-        goal=_fmt(t.goal),
-        max_speed=t.max_speed,
-        outcome=report.outcome,
-        time_s=report.time_s,
-        path_length_m=report.path_length_m,
-        min_clearance_m=report.min_clearance_m,
-        log=task.log,
-    )
+    return _row(task, report.outcome, report.time_s, report.path_length_m, report.min_clearance_m)
