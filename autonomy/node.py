@@ -48,8 +48,9 @@ TIME_EPS = 1e-7  # s: autopilot times are whole microseconds
 # Our link carries only what the node reads (Hz by MAVLink message id; 0 = off), the way
 # companion computers trim PX4's onboard streams: less to encode, send and parse per step.
 LEAN_STREAMS: dict[int, float] = {
-    30: 10.0,  # ATTITUDE (ODOMETRY carries the attitude the node uses)
-    32: 10.0,  # LOCAL_POSITION_NED (likewise; kept for logs)
+    30: 0.0,  # ATTITUDE: ODOMETRY carries the attitude the node uses
+    32: 0.0,  # LOCAL_POSITION_NED: likewise the position and velocity
+    36: 0.0,  # SERVO_OUTPUT_RAW
     31: 0.0,  # ATTITUDE_QUATERNION
     105: 0.0,  # HIGHRES_IMU
     33: 0.0,  # GLOBAL_POSITION_INT
@@ -508,6 +509,7 @@ class StackBrain(Brain):
             gaze_limits=replace(base.gaze_limits, max_yaw_rate=limits.max_yaw_rate),
         )
         self.stack = AvoidanceStack(config)
+        self.stack.warm_up()
         wanted, have = self.stack.sensor_fov_deg, self.scenario.sensor.fov_deg
         if abs(wanted - have) > 1e-6:  # the sensor is the vehicle's, not ours to change
             print(f"fly: warning: gaze {self.gaze} expects a {wanted:g} deg sensor, the scenario "

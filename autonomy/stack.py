@@ -24,7 +24,7 @@ from autonomy.planners.base import (
     make_planner,
 )
 from bridge.scenario import Scenario
-from bridge.schemas.perception import Detections, Scan
+from bridge.schemas.perception import Detection, Detections, Scan
 
 
 @dataclass(frozen=True)
@@ -193,6 +193,20 @@ class AvoidanceStack:
             deadlock=result.deadlock,
             failures=result.failures,
         )
+
+    def warm_up(self) -> None:
+        """Fly three cycles of a throwaway copy past an obstacle, so JIT compilation and
+        solver set-up (a few hundred ms on first use) happen before take-off and not in the
+        first control step. This stack's own state is untouched."""
+        spare = AvoidanceStack(self.config)
+        spare.set_goal(np.asarray(self.config.grid.size) / 2)  # the map's middle, away from walls
+        start = spare.goal - (6.0, 0.0)
+        angles = np.linspace(-np.pi / 2, np.pi / 2, 9)
+        for k in range(3):
+            t = 0.1 * k
+            scan = Scan(t, (start[0], start[1]), angles, np.full(9, 8.0), np.zeros(9, bool))
+            seen = Detections(t, (Detection((start[0] + 4.0 - 0.4 * k, start[1] + 0.5), 0.5),))
+            spare.update(Estimate(t, start, np.zeros(2), np.zeros(2), 0.0), scan, seen, t)
 
     def _coast(self, time: float) -> Tracks:
         """Tracks predicted to `time` when no detection message came this cycle."""

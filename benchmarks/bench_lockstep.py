@@ -150,7 +150,7 @@ def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
     from autonomy.node import LEAN_STREAMS
     from bridge.scenario import load_scenario
     from bridge.zenoh import SessionConfig, open_session
-    from sitl.node import NodeConfig, SitlNode
+    from sitl.node import LOCKSTEP_TELEMETRY, NodeConfig, SitlNode
     from sitl.perception_pub import attach_to_node
 
     node = SitlNode(load_scenario(scenario_path), NodeConfig(instance=INSTANCE, lockstep=True,
@@ -165,8 +165,7 @@ def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
             node._advance_to(node.sim.time_us + 100_000)
         for _ in range(300):
             t0 = time.perf_counter()
-            node._advance_to(node.sim.time_us + 100_000)
-            node._send_due(force=("LOCAL_POSITION_NED", "ATTITUDE", "ODOMETRY"))
+            node._advance_to(node.sim.time_us + 100_000, LOCKSTEP_TELEMETRY)
             samples.append(time.perf_counter() - t0)
     finally:
         publisher.close()

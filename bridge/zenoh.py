@@ -152,7 +152,9 @@ class TypedPublisher(Generic[T]):
     def __init__(self, session: zenoh.Session, vehicle: str, suffix: str) -> None:
         self.key = vehicle_key(vehicle, suffix)
         self.type: type[T] = message_type(suffix)
-        self._publisher = session.declare_publisher(self.key)
+        # Express: each sample leaves at once instead of waiting in a batch; a lockstepped
+        # flight waits for every scan, so batching latency is flight time.
+        self._publisher = session.declare_publisher(self.key, express=True)
 
     def put(self, message: T) -> None:
         if not isinstance(message, self.type):

@@ -10,8 +10,9 @@ the clock re-bases instead of bursting to catch up.
 Lockstep (`LockstepClock`), the protocol between `swerve sitl --lockstep` and an autonomy:
 
 1. The world advances in control periods of `run.dt` (0.1 s; 25 physics steps inside).
-2. After each period the SITL sends telemetry stamped with the new simulation time: at least
-   LOCAL_POSITION_NED, ATTITUDE and ODOMETRY, plus HEARTBEAT and any stream due at that time.
+2. After each period the SITL sends telemetry stamped with the new simulation time, in one
+   datagram: LOCAL_POSITION_NED, ATTITUDE and ODOMETRY (less those the client switched off
+   with SET_MESSAGE_INTERVAL -1, unless it switched off all three), plus any stream due then.
    While it waits for the token it repeats those three every 0.1 s wall (same time, same
    state), so a late joiner or a lost datagram does not stall the protocol.
 3. The autonomy answers with a SET_POSITION_TARGET_LOCAL_NED on the API link whose

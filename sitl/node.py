@@ -161,9 +161,11 @@ class SitlNode:
         wall = time.monotonic()
         target = self.clock.allowed_us(sim.time_us, wall)
         if target >= sim.time_us + PHYSICS_US:
-            self._advance_to(target - target % PHYSICS_US)
+            # Lockstep: the period's last telemetry goes out with the forced messages in one
+            # datagram (a stream due at that instant is not sent twice).
+            force = LOCKSTEP_TELEMETRY if self.config.lockstep else ()
+            self._advance_to(target - target % PHYSICS_US, force)
             if self.config.lockstep:
-                self._send_due(force=LOCKSTEP_TELEMETRY)
                 self._told_time_at = time.monotonic()
             self.clock.stepped(sim.time_us, time.monotonic())
         elif self.config.lockstep and wall - self._told_time_at > LOCKSTEP_REMIND:
@@ -184,7 +186,9 @@ class SitlNode:
         ev = min(self.sim.next_world_us(), due if due is not None else t)
         return max(t, ev)
 
-    def _advance_to(self, target_us: int) -> None:
+    def _advance_to(self, target_us: int, force: tuple[str, ...] = ()) -> None:
+        """Fly to `target_us` in chunks that end at every world step and stream deadline;
+        `force`: messages sent at the end too, with whatever streams are due then."""
         sim, ap = self.sim, self.autopilot
         while sim.time_us + PHYSICS_US <= target_us:
             t = sim.time_us
@@ -197,11 +201,16 @@ class SitlNode:
             ap.set_time(sim.time_us)
             self.stats.chunks += 1
             for info in infos:
-                self._on_world_step(info)
-            self._send_due()
+                self._on_collisions(info)
+            last = sim.time_us + PHYSICS_US > target_us
+            self._send_due(force if last else ())
             self._send_broadcast()
+            # Listeners (perception) after the telemetry of the same instant: a lockstep
+            # client parses the one while the other is being encoded.
+            for info in infos:
+                self._notify(info)
 
-    def _on_world_step(self, info: StepInfo) -> None:
+    def _on_collisions(self, info: StepInfo) -> None:
         for c in info.collisions:
             self.stats.collisions += 1
             what = "a wall" if c.kind == "static" else f"obstacle {c.obstacle}"
@@ -212,6 +221,8 @@ class SitlNode:
             # A parked, disarmed vehicle is not wrecked by an obstacle sweeping over it.
             if self.sim.scenario.run.on_collision == "crash" and self.autopilot.commander.armed:
                 self.autopilot.commander.crash("Vehicle crashed")
+
+    def _notify(self, info: StepInfo) -> None:
         for listener in self._listeners:
             try:
                 listener(info)
@@ -239,8 +250,10 @@ class SitlNode:
                 self._heartbeat_wall[i] = wall
 
     def _send_lockstep_time(self) -> None:
+        schedule = self.autopilot.streams[0]
+        names = [n for n in LOCKSTEP_TELEMETRY if not schedule.switched_off(n)]
         frame = self.autopilot.frame()
-        self.links[0].send_many([BUILDERS[name](frame) for name in LOCKSTEP_TELEMETRY])
+        self.links[0].send_many([BUILDERS[n](frame) for n in names or LOCKSTEP_TELEMETRY])
         self._told_time_at = time.monotonic()
 
     def _send_broadcast(self) -> None:

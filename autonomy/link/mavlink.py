@@ -40,6 +40,7 @@ SENSOR_GPS = 0x20
 SENSOR_PREARM_CHECK = 0x10000000
 LANDED_ON_GROUND, LANDED_IN_AIR, LANDED_TAKEOFF, LANDED_LANDING = 1, 2, 3, 4
 PARAM_TYPE_INT32 = 6
+FALLBACK_STATE_IDS = frozenset({30, 32})  # ATTITUDE, LOCAL_POSITION_NED
 COMMAND_RETRIES = 3
 READ_SIZE = 4096  # bytes per read on stream links (UDP reads whole datagrams)
 COMMAND_RETRY_PERIOD = 0.5
@@ -315,8 +316,13 @@ class MavlinkLink(VehicleLink):
         return {n: self._params[n] for n in names if n in self._params}
 
     def request_streams(self, rates: dict[int, float]) -> None:
-        """SET_MESSAGE_INTERVAL (511) per message; -1 stops a stream, as on PX4."""
+        """SET_MESSAGE_INTERVAL (511) per message; -1 stops a stream, as on PX4.
+
+        LOCAL_POSITION_NED and ATTITUDE stay on while no ODOMETRY came: then they are the
+        state (a PX4 link in "normal" mode, e.g. a GCS port, streams no ODOMETRY)."""
         for message_id, hz in rates.items():
+            if hz <= 0 and message_id in FALLBACK_STATE_IDS and not self._odometry_seen:
+                continue
             interval = -1.0 if hz <= 0 else 1e6 / hz
             with contextlib.suppress(LinkError):  # an autopilot without the stream: fine
                 self.command(511, (float(message_id), interval), timeout=1.0)

@@ -23,7 +23,7 @@ import numpy as np
 from autonomy.planners.base import Planner, PlannerLimits, PlanRequest, Trajectory, register
 from autonomy.planners.collision import dynamic_gaps, static_hits
 from autonomy.planners.escape import EscapeConfig, choose_escape
-from autonomy.planners.min_jerk import evaluate, quintic_coefficients
+from autonomy.planners.min_jerk import quintic_coefficients, sample_segments
 
 
 @dataclass(frozen=True)
@@ -52,21 +52,6 @@ class LocalPrimitivesConfig:
     escape_durations: tuple[float, ...] = (0.6, 1.2)
     fallback: Literal["widest", "latest"] = "widest"
     accel_tolerance: float = 1.3
-
-
-def _brake_tail(
-    p_end: np.ndarray, v_end: np.ndarray, tau: np.ndarray, a_max: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Stop at a_max after each segment end: p, v, a (B, K, 2) at times tau (B, K) past it."""
-    speed = np.linalg.norm(v_end, axis=1)  # (B,)
-    unit = v_end / np.maximum(speed, 1e-9)[:, None]
-    t_stop = speed / a_max
-    tc = np.minimum(tau, t_stop[:, None])[:, :, None]
-    decel = -a_max * unit[:, None, :]
-    p = p_end[:, None, :] + v_end[:, None, :] * tc + 0.5 * decel * tc**2
-    v = v_end[:, None, :] + decel * tc
-    a = np.where(tau[:, :, None] < t_stop[:, None, None], decel, 0.0)
-    return p, v, a
 
 
 @register("local_primitives")
@@ -140,17 +125,9 @@ class LocalPrimitives(Planner):
         if a0_norm > lim.a_max:
             a0 = a0 * (lim.a_max / a0_norm)
         coeff = quintic_coefficients(req.position, req.velocity, a0, pf, vf, zeros, duration)
-        local = np.minimum(t[None, :], duration[:, None])
-        p, v, a = evaluate(coeff, local)
-        past = t[None, :] > duration[:, None]
-        tau = np.maximum(t[None, :] - duration[:, None], 0.0)
-        if self.config.tail == "brake":
-            bp, bv, ba = _brake_tail(pf, vf, tau, lim.a_max)
-        else:
-            bp = pf[:, None, :] + vf[:, None, :] * tau[:, :, None]
-            bv, ba = np.broadcast_to(vf[:, None, :], bp.shape), np.zeros_like(bp)
-        m = past[:, :, None]
-        return t, np.where(m, bp, p), np.where(m, bv, v), np.where(m, ba, a)
+        brake = self.config.tail == "brake"
+        p, v, a = sample_segments(coeff, pf, vf, duration, t, lim.a_max, brake)
+        return t, p, v, a
 
     def _check(
         self, req: PlanRequest, t: np.ndarray, p: np.ndarray, v: np.ndarray, a: np.ndarray

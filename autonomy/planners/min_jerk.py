@@ -6,6 +6,7 @@ velocity and acceleration at both ends; used by the local motion primitives.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 
@@ -50,3 +51,60 @@ def evaluate(coefficients: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, ...]:
         out *= tt
         out += stacked[:, :, n, None, :]
     return out[0], out[1], out[2]
+
+
+@numba.njit(cache=True)
+def sample_segments(
+    coefficients: np.ndarray,
+    p_end: np.ndarray,
+    v_end: np.ndarray,
+    duration: np.ndarray,
+    t: np.ndarray,
+    a_max: float,
+    brake: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """p, v, a (B, K, 2) of B segments at local times t (K,), continued past each segment's
+    end by braking at `a_max` along its end velocity (`brake`) or by coasting at it.
+
+    One compiled pass: the local primitives sample 288 candidates every cycle, and this is
+    what `evaluate` plus the numpy tail cost most of a lockstepped control step.
+    """
+    b_count, k_count = coefficients.shape[0], t.shape[0]
+    p = np.empty((b_count, k_count, 2))
+    v = np.empty((b_count, k_count, 2))
+    a = np.empty((b_count, k_count, 2))
+    for b in range(b_count):
+        c = coefficients[b]
+        vx, vy = v_end[b, 0], v_end[b, 1]
+        speed = np.sqrt(vx * vx + vy * vy)
+        unit = (vx / max(speed, 1e-9), vy / max(speed, 1e-9))
+        t_stop = speed / a_max
+        for k in range(k_count):
+            s = t[k]
+            if s <= duration[b]:
+                for i in range(2):
+                    pos = c[5, i]
+                    vel = 5.0 * c[5, i]
+                    acc = 20.0 * c[5, i]
+                    for n in range(4, -1, -1):
+                        pos = pos * s + c[n, i]
+                        if n >= 1:
+                            vel = vel * s + n * c[n, i]
+                        if n >= 2:
+                            acc = acc * s + n * (n - 1) * c[n, i]
+                    p[b, k, i], v[b, k, i], a[b, k, i] = pos, vel, acc
+            elif brake:
+                tau = s - duration[b]
+                tc = min(tau, t_stop)
+                dec = -a_max if tau < t_stop else 0.0
+                for i in range(2):
+                    p[b, k, i] = p_end[b, i] + v_end[b, i] * tc - 0.5 * a_max * unit[i] * tc * tc
+                    v[b, k, i] = v_end[b, i] - a_max * unit[i] * tc
+                    a[b, k, i] = dec * unit[i]
+            else:
+                tau = s - duration[b]
+                for i in range(2):
+                    p[b, k, i] = p_end[b, i] + v_end[b, i] * tau
+                    v[b, k, i] = v_end[b, i]
+                    a[b, k, i] = 0.0
+    return p, v, a

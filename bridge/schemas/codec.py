@@ -3,16 +3,20 @@
 Each message type is a frozen dataclass with `to_dict()` / `from_dict()`; this module turns
 those into compact JSON bytes (the Zenoh payload and the MCAP message body) and back. JSON has
 no NaN, and PX4 uses NaN for "not set" in setpoints, so NaN travels as `null`.
+
+orjson does the text: a lockstepped flight encodes and decodes a scan every control step, and
+the standard library's encoder was a sixth of the transport's cost per step. It writes NumPy
+arrays and scalars directly and NaN as `null`, the convention above.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Sequence
 from typing import Any, ClassVar, Self
 
 import numpy as np
+import orjson
 
 
 class SchemaDecodeError(ValueError):
@@ -102,12 +106,12 @@ class JsonMessage:
         raise NotImplementedError
 
     def to_json(self) -> bytes:
-        return json.dumps(self.to_dict(), separators=(",", ":"), allow_nan=False).encode()
+        return orjson.dumps(self.to_dict(), option=orjson.OPT_SERIALIZE_NUMPY)
 
     @classmethod
     def from_json(cls, payload: bytes | str) -> Self:
         try:
-            data = json.loads(payload)
+            data = orjson.loads(payload)
             if not isinstance(data, dict):
                 raise SchemaDecodeError(f"expected a JSON object, got {type(data).__name__}")
             return cls.from_dict(data)

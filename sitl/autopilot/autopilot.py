@@ -172,9 +172,12 @@ class Autopilot:
         return out
 
     def due(self, link: int, force: Sequence[str] = ()) -> list[Any]:
-        """The stream messages `link` is due now (plus `force`d ones, once each)."""
-        names = self.streams[link].due(self._time_us)
-        for name in force:
+        """The stream messages `link` is due now, plus the `force`d ones (once each) that its
+        client has not switched off; all of them if it switched off every one."""
+        schedule = self.streams[link]
+        names = schedule.due(self._time_us)
+        wanted = [name for name in force if not schedule.switched_off(name)] or force
+        for name in wanted:
             if name not in names:
                 names.append(name)
         if not names:

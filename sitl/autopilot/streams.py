@@ -76,6 +76,11 @@ class StreamSchedule:
     def interval_us(self, name: str) -> int:
         return self._streams[name].interval_us
 
+    def switched_off(self, name: str) -> bool:
+        """True for a stream this link streams by default that a client turned off."""
+        stream = self._streams[name]
+        return stream.interval_us <= 0 < stream.default_interval_us
+
     def set_interval(self, msg_id: int, interval_us: float, now_us: int) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 off, 0 default, else microseconds.
 

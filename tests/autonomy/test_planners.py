@@ -14,7 +14,7 @@ from autonomy.planners.base import (
 )
 from autonomy.planners.collision import dynamic_gaps
 from autonomy.planners.global_primitives import min_time_heuristic
-from autonomy.planners.min_jerk import evaluate, quintic_coefficients
+from autonomy.planners.min_jerk import evaluate, quintic_coefficients, sample_segments
 from bridge.errors import SwerveError
 
 PLANNERS = ["global_primitives", "local_primitives", "mpc"]
@@ -35,6 +35,36 @@ def test_quintic_meets_both_boundary_states():
     assert np.allclose(p[0], [p0[0], pf[0]])
     assert np.allclose(v[0], [v0[0], vf[0]])
     assert np.allclose(a[0], [a0[0], af[0]])
+
+
+@pytest.mark.parametrize("brake", [True, False])
+def test_compiled_sampler_matches_the_numpy_segments_and_their_tails(brake):
+    rng = np.random.default_rng(3)
+    b = 40
+    p0, v0, a0 = rng.normal(size=(1, 2)), rng.normal(size=(1, 2)), rng.normal(size=(1, 2))
+    pf, vf = rng.normal(size=(b, 2)) * 3, rng.normal(size=(b, 2)) * 2
+    vf[0] = 0.0  # a segment ending at rest: no tail motion
+    duration = rng.uniform(0.4, 3.0, b)
+    t = 0.1 * np.arange(45)
+    c = quintic_coefficients(p0, v0, a0, pf, vf, np.zeros_like(pf), duration)
+    p, v, a = sample_segments(c, pf, vf, duration, t, 4.0, brake)
+    inside = t[None, :] <= duration[:, None]
+    rp, rv, ra = evaluate(c, np.minimum(t[None, :], duration[:, None]))
+    for got, ref in ((p, rp), (v, rv), (a, ra)):
+        assert np.allclose(got[inside], ref[inside], atol=1e-12)
+    tau = np.maximum(t[None, :] - duration[:, None], 0.0)[:, :, None]
+    speed = np.linalg.norm(vf, axis=1)[:, None, None]
+    if brake:  # decelerate at a_max along the end velocity until at rest, then stay
+        unit = vf[:, None, :] / np.maximum(speed, 1e-9)
+        tc = np.minimum(tau, speed / 4.0)
+        tail_p = pf[:, None, :] + vf[:, None, :] * tc - 2.0 * unit * tc**2
+        tail_v = vf[:, None, :] - 4.0 * unit * tc
+    else:
+        tail_p = pf[:, None, :] + vf[:, None, :] * tau
+        tail_v = np.broadcast_to(vf[:, None], p.shape)
+    assert np.allclose(p[~inside], tail_p[~inside], atol=1e-12)
+    assert np.allclose(v[~inside], tail_v[~inside], atol=1e-12)
+    assert np.all(np.linalg.norm(v[0, ~inside[0]], axis=1) == 0.0)
 
 
 def test_min_time_heuristic_grows_with_distance_and_opposing_velocity():
