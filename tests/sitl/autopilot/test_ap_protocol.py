@@ -112,3 +112,22 @@ def test_set_message_interval() -> None:
     assert schedule.set_interval(attitude, 0, 0) and schedule.interval_us("ATTITUDE") == 10_000
     assert not schedule.set_interval(mavlink.MAVLINK_MSG_ID_HEARTBEAT, 100_000, 0)
     assert not schedule.set_interval(9999, 100_000, 0)
+
+
+def test_lockstep_trio_is_sent_once_and_skips_what_the_client_switched_off() -> None:
+    from ap_harness import Harness
+
+    h = Harness()
+    trio = ("LOCAL_POSITION_NED", "ATTITUDE", "ODOMETRY")
+    h.run(0.1)
+    names = [m.get_type() for m in h.ap.due(0, trio)]
+    assert sorted(n for n in names if n in trio) == sorted(trio)  # each once, due or not
+    for msg_id in (mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED):
+        assert h.ap.streams[0].set_interval(msg_id, -1, h.sim.time_us)
+    h.run(0.1)
+    names = [m.get_type() for m in h.ap.due(0, trio)]
+    assert "ODOMETRY" in names and "ATTITUDE" not in names and "LOCAL_POSITION_NED" not in names
+    h.ap.streams[0].set_interval(mavlink.MAVLINK_MSG_ID_ODOMETRY, -1, h.sim.time_us)
+    h.run(0.1)  # every one switched off: the lockstep still needs a clock, so all three
+    names = [m.get_type() for m in h.ap.due(0, trio)]
+    assert sorted(n for n in names if n in trio) == sorted(trio)
