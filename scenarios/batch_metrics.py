@@ -21,6 +21,7 @@ from scenarios.datasets import combination_label, expand_maps, load_dataset
 from scenarios.evaluation import (
     fit_success_curve,
     normalised_difficulty,
+    sampling_ceiling,
     score_metric,
     sigma_shares,
 )
@@ -96,6 +97,8 @@ def run_metrics(options: MetricsOptions) -> str:
         f"(time/map: each metric's own cost; + {setup_ms:.2f} ms shared obstacle generation "
         "and rollout per map)",
         "",
+        _ceiling_line(metrics.column("survivability"), success, table.trials),
+        "",
         report.success_summary(table, max(options.resamples, 100)),
     ]
     curves = None
@@ -123,6 +126,17 @@ def run_metrics(options: MetricsOptions) -> str:
         )
         text += ["", f"plots in {directory / 'plots'}"]
     return "\n".join(text)
+
+
+def _ceiling_line(survivability: np.ndarray, success: np.ndarray, trials: np.ndarray) -> str:
+    """How far binomial noise alone keeps a perfect metric from SRCC 1 and CV 0 here."""
+    n = int(np.median(trials))
+    now, doubled = (sampling_ceiling(survivability, success, k) for k in (n, 2 * n))
+    return (
+        f"sampling noise: with {n} trials per map a metric that knew each map's success "
+        f"probability (fitted on survivability) would score about SRCC {now[0]:.3f}, CV "
+        f"{now[1]:.3f}; with {2 * n}: SRCC {doubled[0]:.3f}, CV {doubled[1]:.3f}"
+    )
 
 
 def _progress(total: int):

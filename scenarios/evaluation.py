@@ -231,3 +231,20 @@ def noise_ceiling(
         out.append((score.srcc_mean, score.cv_mean))
     srcc, cv = np.nanmean(np.array(out), axis=0)
     return float(srcc), float(cv)
+
+
+def sampling_ceiling(
+    survivability: np.ndarray, success: np.ndarray, trials: int, repeats: int = 20
+) -> tuple[float, float]:
+    """`noise_ceiling` with each map's success probability taken from the logistic fit of
+    each combination's success on survivability (maps x combinations).
+
+    What a batch of `trials` flights per map can show at best: the SRCC and CV that a metric
+    ranking every map exactly by its true difficulty would score from success rates that
+    carry only binomial noise.
+    """
+    s = np.asarray(survivability, dtype=np.float64)
+    truth = np.column_stack(
+        [fit_success_curve(s, success[:, j])(s) for j in range(success.shape[1])]
+    )
+    return noise_ceiling(s, False, truth, max(int(trials), 1), repeats)

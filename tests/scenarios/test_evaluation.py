@@ -12,6 +12,7 @@ from scenarios.evaluation import (
     fit_success_curve,
     noise_ceiling,
     normalised_difficulty,
+    sampling_ceiling,
     score_metric,
     sigma_shares,
     srcc_per_planner,
@@ -110,3 +111,15 @@ def test_noise_ceiling_rises_with_trials_per_map() -> None:
     few, many = noise_ceiling(s, False, probability, 6), noise_ceiling(s, False, probability, 5000)
     assert few[0] < many[0] and many[0] > 0.98
     assert few[1] > many[1]
+
+
+def test_sampling_ceiling_of_noisy_rates_matches_the_fitted_truth() -> None:
+    rng = np.random.default_rng(4)
+    s = np.linspace(2.0, 11.0, 80)
+    truth = 1.0 / (1.0 + np.exp(-(-3.0 + 0.6 * s)))
+    observed = np.column_stack([rng.binomial(24, truth) / 24 for _ in range(3)])
+    fitted = sampling_ceiling(s, observed, 24)
+    exact = noise_ceiling(s, False, np.column_stack([truth] * 3), 24, repeats=20)
+    assert fitted[0] == pytest.approx(exact[0], abs=0.03)
+    assert fitted[1] == pytest.approx(exact[1], rel=0.25)
+    assert sampling_ceiling(s, observed, 2000)[0] > 0.98
