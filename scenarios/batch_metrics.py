@@ -17,7 +17,7 @@ import numpy as np
 
 from bridge.errors import SwerveError
 from scenarios import plots, report
-from scenarios.datasets import combination_label, expand_maps, load_dataset
+from scenarios.datasets import Dataset, combination_label, expand_maps, load_dataset
 from scenarios.evaluation import (
     fit_success_curve,
     normalised_difficulty,
@@ -26,7 +26,7 @@ from scenarios.evaluation import (
     sigma_shares,
 )
 from scenarios.metrics.table import compute_map_metrics
-from scenarios.runner.store import CSV_NAME, read_csv
+from scenarios.runner.store import CSV_NAME, FlightRow, read_csv
 from scenarios.success import success_table
 
 DATASET_COPY = "dataset.yaml"
@@ -37,6 +37,7 @@ class MetricsOptions:
     directory: Path
     dataset: Path | None = None  # default: DIR/dataset.yaml
     fit_on: Path | None = None  # a Dataset I batch directory with maps.csv
+    also: tuple[Path, ...] = ()  # more batches of the same maps whose flights count too
     resamples: int = 500  # bootstrap resamples; 0 turns the CIs off
     plots: bool = True
     progress: bool = True
@@ -55,7 +56,11 @@ def run_metrics(options: MetricsOptions) -> str:
         )
     dataset = load_dataset(dataset_path)
     labels = [combination_label(c) for c in dataset.combinations]
-    everything = success_table(read_csv(directory / CSV_NAME), labels)
+    rows = read_csv(directory / CSV_NAME)
+    for other in options.also:
+        _same_maps(dataset, load_dataset(_dataset_file(other)), other)
+        rows = merge_rows(rows, read_csv(other / CSV_NAME))
+    everything = success_table(rows, labels)
     table = everything.complete()
     left_out = len(everything.map_ids) - len(table.map_ids)
     if not len(table.map_ids):
@@ -126,6 +131,33 @@ def run_metrics(options: MetricsOptions) -> str:
         )
         text += ["", f"plots in {directory / 'plots'}"]
     return "\n".join(text)
+
+
+def _dataset_file(directory: Path) -> Path:
+    path = directory / DATASET_COPY
+    if not path.exists():
+        raise SwerveError(f"{path}: dataset file missing (--also takes a batch directory)")
+    return path
+
+
+def _same_maps(dataset: Dataset, other: Dataset, where: Path) -> None:
+    """Another batch counts only if it flew the same maps, trial list and combinations."""
+    for what, mine, theirs in (
+        ("base", dataset.base, other.base),
+        ("grid", dataset.grid, other.grid),
+        ("seeds", dataset.seeds, other.seeds),
+        ("trials.start_goal", dataset.trials.start_goal, other.trials.start_goal),
+        ("trials.max_speed", dataset.trials.max_speed, other.trials.max_speed),
+        ("combinations", dataset.combinations, other.combinations),
+    ):
+        if mine != theirs:
+            raise SwerveError(f"--also {where}: {what} differs from {dataset.source}")
+
+
+def merge_rows(rows: list[FlightRow], more: list[FlightRow]) -> list[FlightRow]:
+    """Both batches' flights, each trial once (a lockstep trial flown twice is one flight)."""
+    seen = {row.key() for row in rows}
+    return rows + [row for row in more if row.key() not in seen]
 
 
 def _ceiling_line(survivability: np.ndarray, success: np.ndarray, trials: np.ndarray) -> str:

@@ -35,6 +35,15 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         "share of this batch's maps within 1/2/3 sigma (Dataset II)",
     )
     metrics.add_argument(
+        "--also",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="DIR2",
+        help="count this batch's flights too: the same maps and trial list with other trials "
+        "(e.g. another trials.seed); a trial flown in both counts once (repeatable)",
+    )
+    metrics.add_argument(
         "--resamples", type=int, default=500, help="bootstrap resamples for CIs (0: none)"
     )
     metrics.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -97,6 +106,7 @@ def _metrics(args: argparse.Namespace) -> int:
         directory=args.directory,
         dataset=args.dataset,
         fit_on=args.fit_on,
+        also=tuple(args.also),
         resamples=args.resamples,
         plots=not args.no_plots,
     )

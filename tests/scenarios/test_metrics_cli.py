@@ -116,3 +116,27 @@ def test_metrics_on_a_bad_directory_exits_2(tmp_path: Path, capsys: pytest.Captu
     assert main(["metrics", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert "dataset.yaml: dataset file missing" in err and "\n" not in err
+
+
+def test_metrics_also_counts_another_batch_of_the_same_maps_once_per_trial(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    first, second, third = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    _batch(first, DATASET)
+    _batch(second, {**DATASET, "trials": {**DATASET["trials"], "seed": 1}})
+    keys = [
+        {
+            (r["map_id"], r["trial"], r["planner"])
+            for r in csv.DictReader((d / "flights.csv").open())
+        }
+        for d in (first, second)
+    ]
+    assert keys[0] != keys[1]
+    args = ["metrics", str(first), "--no-plots", "--resamples", "0"]
+    assert main([*args, "--also", str(second), "--also", str(first)]) == 0
+    out = capsys.readouterr().out
+    assert f"12 maps, {len(keys[0] | keys[1])} flights" in out
+    _batch(third, {**DATASET, "seeds": 1})
+    assert main([*args, "--also", str(third)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("seeds differs from " + str(first / "dataset.yaml")) and "\n" not in err
