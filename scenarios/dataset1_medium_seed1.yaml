@@ -1,0 +1,29 @@
+# dataset1_medium.yaml with another seeded subset of 24 trials per map (trials.seed 1), to fly
+# after it and count with it: `swerve run scenarios/dataset1_medium_seed1.yaml --out DIR_B`,
+# then `swerve metrics DIR --also DIR_B` (trials both subsets hold count once).
+name: dataset1_medium_seed1
+base:
+  seed: 0
+  map: {size: [50.0, 50.0], resolution: 1.0, walls: true}
+  obstacles:
+    motion: constant_velocity
+    random: {radius_jitter: 0.2, heading: spread, clearance: 8.0}
+  vehicle: {start: [4.0, 4.0], radius: 1.0, max_accel: 4.0, max_yaw_rate: 1.4, altitude: 3.0}
+  sensor: {fov_deg: 90.0, range: 8.0, rays: 50, noise: 0.0}
+  run: {timeout: 80.0, goal_tolerance: 1.0, dt: 0.1}
+grid:
+  obstacles.random.count: [10, 20, 30]
+  obstacles.random.radius: [0.5, 1.0, 1.5]
+  obstacles.random.speed: [2.0, 4.0, 6.0]
+seeds: 2
+trials:
+  start_goal: grid3x3
+  max_speed: [2.0, 4.0, 6.0]
+  per_map: 24
+  seed: 1
+# The three planners the paper carries to Dataset II (best, worst, and a third kind), so the
+# Dataset I fit applies to the Dataset II runs.
+combinations:
+  - {planner: local_primitives, gaze: fullrange}
+  - {planner: global_primitives, gaze: finean}
+  - {planner: mpc, gaze: lookahead}
