@@ -175,8 +175,13 @@ def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
 
 
 def bench_transport(scenario_path: Path) -> None:
-    """A null autonomy (answers each time at once, plans nothing) against the SITL process:
-    per step = SITL work + transport; minus the SITL's in-process work = transport."""
+    """A null autonomy (answers each time at once, plans nothing) against a traced SITL
+    process. Per step: wall time; the SITL's own stepping work (token in -> frame out, in
+    that process); and the rest, transport: the token's way to the SITL plus the frame's
+    and the telemetry's way back until the autonomy holds both (encode, send, wake-ups,
+    parse, decode). Also the older estimate: step minus the SITL's in-process work."""
+    import json
+
     from autonomy.link.base import Setpoint
     from autonomy.link.mavlink import MavlinkLink
     from autonomy.link.perception import PerceptionFeed
@@ -188,25 +193,29 @@ def bench_transport(scenario_path: Path) -> None:
     session = open_session(SessionConfig(connect=(ZENOH,)))
     feed = PerceptionFeed()
     handles = feed.subscribe(session, f"v{INSTANCE}")
-    sitl = _sitl(scenario_path, "--lockstep", "--lockstep-timeout", "10")
-    steps = []
+    trace = Path(tempfile.mkdtemp()) / "trace.json"
+    cmd = [sys.executable, "-m", "benchmarks.traced_sitl", str(trace), str(INSTANCE), ZENOH]
+    sitl = subprocess.Popen(
+        [*cmd, str(GCS_PORT)], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    sent: dict[int, int] = {}
+    ready: dict[int, int] = {}
     try:
         link.connect(60.0)
         link.request_streams(LEAN_STREAMS)  # as `swerve fly` does
         time.sleep(0.5)  # let the perception subscription connect
-        answered, t_prev = -1, None
+        answered = -1
         deadline = time.monotonic() + 4.0
-        while time.monotonic() < deadline and len(steps) < 400:
+        while time.monotonic() < deadline and len(sent) < 400:
             link.poll(0.05)
             state, frame = link.state(), feed.latest()
             if state is None or state.time_ms == answered or state.time_ms % 100:
                 continue  # only the step boundaries (the 30 Hz stream samples in between)
             if frame is None or round(frame.stamp * 1000) < state.time_ms:
                 feed.wait_newer(state.time - 1e-4, 0.05)
-            now = time.perf_counter()
-            if t_prev is not None:
-                steps.append(now - t_prev)
-            t_prev, answered = now, state.time_ms
+            ready[state.time_ms] = time.perf_counter_ns()
+            answered = state.time_ms
+            sent[answered] = time.perf_counter_ns()
             link.send_setpoint(Setpoint(answered, velocity=(0.0, 0.0, 0.0)))
     finally:
         _stop(sitl)
@@ -214,13 +223,28 @@ def bench_transport(scenario_path: Path) -> None:
             h.close()
         session.close()
         link.close()
-    step = np.asarray(steps[20:])
+    traced = json.loads(trace.read_text())
+    tokens = {int(k): v for k, v in traced["tokens"].items()}
+    frames = {int(k): v for k, v in traced["frames"].items()}
+    steps = [t for t in sorted(sent)[20:] if t in tokens and t + 100 in frames and t + 100 in ready]
+    ns = (
+        np.asarray(
+            [(ready[t + 100] - sent[t], frames[t + 100] - tokens[t]) for t in steps],
+            dtype=np.float64,
+        )
+        / 1e9
+    )
+    step, sitl_work = ns[:, 0], ns[:, 1]
+    transport = step - sitl_work
     print(f"null autonomy in lockstep: wall per step {summary_ms(step)}  ->  "
-          f"{0.1 / np.median(step):.0f}x real time")  # fmt: skip
+          f"{0.1 / np.median(step):.0f}x real time  (n={len(step)})")  # fmt: skip
+    print(f"  SITL stepping work, traced       {summary_ms(sitl_work)}")
+    print(f"  transport per step, traced       {summary_ms(transport)}"
+          "  (token out -> SITL; frame out -> autonomy holds frame + telemetry)")  # fmt: skip
     print(f"  SITL work per step (in-process)  {summary_ms(work)}")
     overhead = (np.median(step) - np.median(work)) * 1e3
-    print(f"  transport overhead per step      median {overhead:.3f} ms"
-          "  (MAVLink + Zenoh + wake-ups, both ways)")  # fmt: skip
+    print(f"  step - in-process SITL work      median {overhead:.3f} ms"
+          "  (also counts the SITL running slower beside a second process)")  # fmt: skip
 
 
 def bench_round_trips() -> None:
