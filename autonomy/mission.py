@@ -14,6 +14,7 @@ import contextlib
 import json
 import queue
 import threading
+import time
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -29,6 +30,7 @@ from bridge.zenoh import vehicle_key
 MISSION_KEY = "autonomy/mission"
 ALIVE_KEY = "autonomy/alive"  # a liveliness token while the mission server is up
 RESULT_KEY = "autonomy/result"  # the outcome of each mission, with its id
+ALIVE_CHECK_PERIOD = 0.5  # s between checks that the flying processes still run
 
 
 @dataclass(frozen=True)
@@ -124,11 +126,13 @@ def fly_once(mission: Mission, options: FlyOptions, session: Any) -> FlightResul
         link = make_link(options.connect, session, options.vehicle, options.log)
         stack.callback(link.close)
         feed = PerceptionFeed()
+        stack.callback(feed.close)  # runs after the subscribers below are closed
         handles = feed.subscribe(session, options.vehicle)
         stack.callback(lambda: [h.close() for h in handles])
         brain = StackBrain(
             scenario, mission.planner, mission.gaze, goal, session=session, vehicle=options.vehicle
         )
+        stack.callback(brain.close)
         recorder = None
         if mission.record or mission.foxglove:
             recorder = start_recorder(mission, session, options.vehicle, link)
@@ -225,19 +229,25 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
                 mission = pending.get(timeout=0.2)
             except queue.Empty:
                 continue
-            results.put(json.dumps(_fly_reporting(mission, options, session)).encode())
+            results.put(json.dumps(_fly_reporting(mission, options, session, results)).encode())
     finally:
         alive.undeclare()
         queryable.undeclare()
         results.undeclare()
 
 
-def _fly_reporting(mission: Mission, options: FlyOptions, session: Any) -> dict:
+def _fly_reporting(mission: Mission, options: FlyOptions, session: Any, results: Any) -> dict:
     try:
         result = fly_once(mission, options, session)
     except SwerveError as exc:
         options.log(f"fly: mission {mission.id}: {exc}")
         return {"id": mission.id, "outcome": "error", "reason": str(exc)}
+    except Exception as exc:
+        # A bug: say so to whoever waits for this mission, then stop serving (the state of
+        # this process is not to be trusted), instead of leaving them waiting out the budget.
+        reason = f"the autonomy failed: {type(exc).__name__}: {exc}"
+        results.put(json.dumps({"id": mission.id, "outcome": "error", "reason": reason}).encode())
+        raise
     options.log(f"fly: mission {mission.id}: {result.outcome}")
     return {"id": mission.id, **summary(result), "reason": result.reason}
 
@@ -248,8 +258,17 @@ def server_alive(session: Any, vehicle: str, timeout: float = 0.5) -> bool:
     return any(reply.ok is not None for reply in replies)
 
 
-def request_mission(session: Any, vehicle: str, mission: Mission, timeout: float) -> dict:
-    """Have a `swerve fly --serve` process fly `mission`; returns its result summary."""
+def request_mission(
+    session: Any,
+    vehicle: str,
+    mission: Mission,
+    timeout: float,
+    alive: Callable[[], bool] | None = None,
+) -> dict:
+    """Have a `swerve fly --serve` process fly `mission`; returns its result summary.
+
+    `alive`: the caller's check that the processes flying it still run, so a dead one
+    fails the mission at once instead of after `timeout`."""
     key = vehicle_key(vehicle, MISSION_KEY)
     done: queue.Queue = queue.Queue()
 
@@ -261,12 +280,16 @@ def request_mission(session: Any, vehicle: str, mission: Mission, timeout: float
     subscriber = session.declare_subscriber(vehicle_key(vehicle, RESULT_KEY), on_result)
     try:
         _send(session, key, mission)
-        try:
-            return done.get(timeout=timeout)
-        except queue.Empty:
-            raise SwerveError(
-                f"{key}: mission {mission.id} not finished in {timeout:g} s"
-            ) from None
+        deadline = time.monotonic() + timeout
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                return done.get(timeout=min(left, ALIVE_CHECK_PERIOD))
+            except queue.Empty:
+                if alive is not None and not alive():
+                    raise SwerveError(
+                        f"{key}: mission {mission.id}: a process flying it exited"
+                    ) from None
+        raise SwerveError(f"{key}: mission {mission.id} not finished in {timeout:g} s")
     finally:
         subscriber.undeclare()
 

@@ -28,7 +28,6 @@ depends on wall time: the same seed flies the same trajectory, bit for bit.
 from __future__ import annotations
 
 import math
-import select
 import signal
 import threading
 import time
@@ -41,6 +40,7 @@ import numpy as np
 from autonomy.link.base import HOLD, Limits, LinkError, Setpoint, VehicleLink, VehicleState
 from autonomy.link.guard import Fence, effective_limits, guard_setpoint
 from autonomy.link.perception import Perception, PerceptionFeed
+from autonomy.link.wake import wait_readable
 from bridge.errors import SwerveError
 
 MAV_RESULT_ACCEPTED, MAV_RESULT_TEMPORARILY_REJECTED = 0, 1
@@ -126,6 +126,9 @@ class Brain:
     def sample(self, t: float) -> Decision | None:
         """The current plan at autopilot time `t`, for keep-alive setpoints."""
         return None
+
+    def close(self) -> None:
+        """Release what the brain declared (a mission server flies thousands of them)."""
 
 
 @dataclass(frozen=True)
@@ -247,7 +250,7 @@ class FlightNode:
             if now - self._last_send >= keepalive:
                 self._keepalive(state)
             timeout = max(0.0, min(keepalive - (now - self._last_send), frame_wait))
-            select.select(fds, [], [], timeout)
+            wait_readable(fds, timeout)
         return None
 
     def _new_frame(self, state: VehicleState | None) -> Perception | None:
@@ -497,6 +500,11 @@ class StackBrain(Brain):
             from bridge.zenoh import TypedPublisher
 
             self._publisher = TypedPublisher(session, vehicle, PLAN)
+
+    def close(self) -> None:
+        if self._publisher is not None:
+            self._publisher.close()
+            self._publisher = None
 
     def configure(self, limits: Limits) -> None:
         from autonomy.stack import AvoidanceStack, stack_config

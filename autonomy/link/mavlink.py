@@ -29,6 +29,7 @@ from autonomy.link.base import (
     VehicleStatus,
     px4_mode_name,
 )
+from autonomy.link.wake import wait_readable
 from bridge.errors import SwerveError
 from bridge.mavlink import body_to_ned, open_connection
 
@@ -137,7 +138,8 @@ class MavlinkLink(VehicleLink):
         Returns True if new telemetry (LOCAL_POSITION_NED) came.
         """
         before = self.counters.telemetry_received
-        if not self._drain() and timeout > 0 and self.conn.select(timeout):
+        if not self._drain() and timeout > 0:
+            wait_readable([self.conn.fd], timeout)
             self._drain()
         return self.counters.telemetry_received != before
 

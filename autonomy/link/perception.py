@@ -7,12 +7,11 @@ waits here for the next complete pair, so it never plans on half a sensor frame.
 
 from __future__ import annotations
 
-import contextlib
-import os
 import threading
 import time
 from dataclasses import dataclass
 
+from autonomy.link.wake import WakePipe
 from bridge.schemas.perception import Detections, Scan
 from bridge.schemas.registry import DETECTIONS, SCAN
 
@@ -37,9 +36,7 @@ class PerceptionFeed:
         self._detections: dict[float, Detections] = {}
         self._latest: Perception | None = None
         self.frames = 0
-        self._wake_r, self._wake_w = os.pipe()
-        os.set_blocking(self._wake_r, False)
-        os.set_blocking(self._wake_w, False)
+        self._wake = WakePipe()
 
     def subscribe(self, session, vehicle: str) -> list:
         """Declare the two subscribers on `session`; the caller keeps the handles alive."""
@@ -65,8 +62,7 @@ class PerceptionFeed:
                     )
                     self.frames += 1
                     self._cond.notify_all()
-                    with contextlib.suppress(BlockingIOError):  # full of wake-ups already
-                        os.write(self._wake_w, b"!")
+                    self._wake.notify()
                 for old in [s for s in self._scans if s <= stamp]:
                     del self._scans[old]
                 for old in [s for s in self._detections if s <= stamp]:
@@ -77,19 +73,15 @@ class PerceptionFeed:
 
     def fileno(self) -> int:
         """Readable when a new frame came: lets the node `select` on MAVLink and perception."""
-        return self._wake_r
+        return self._wake.fileno()
 
     def drain(self) -> None:
         """Clear the wake-ups (call before looking at `latest`)."""
-        try:
-            while os.read(self._wake_r, 4096):
-                pass
-        except BlockingIOError:
-            pass
+        self._wake.drain()
 
     def close(self) -> None:
-        os.close(self._wake_r)
-        os.close(self._wake_w)
+        """Close the wake-up pipe (after the subscribers: late callbacks are ignored)."""
+        self._wake.close()
 
     def wait_newer(self, stamp: float, timeout: float) -> Perception | None:
         """The latest frame if newer than `stamp`, waiting up to `timeout` s of wall time."""

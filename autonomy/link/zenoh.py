@@ -10,10 +10,7 @@ mission's own.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import select
 import threading
 import time
 from typing import Any
@@ -28,6 +25,7 @@ from autonomy.link.base import (
     VehicleState,
     VehicleStatus,
 )
+from autonomy.link.wake import WakePipe, wait_readable
 from bridge.errors import SwerveError
 from bridge.schemas import fmu
 from bridge.schemas.registry import TRAJECTORY_SETPOINT, VEHICLE_ODOMETRY, VEHICLE_STATUS
@@ -60,9 +58,7 @@ class ZenohLink(VehicleLink):
         self._status_msg: fmu.VehicleStatus | None = None
         self._seen = 0
         self._taken = 0
-        self._wake_r, self._wake_w = os.pipe()
-        os.set_blocking(self._wake_r, False)
-        os.set_blocking(self._wake_w, False)
+        self._wake_pipe = WakePipe()
         self._setpoints = TypedPublisher[fmu.TrajectorySetpoint](
             session, vehicle, TRAJECTORY_SETPOINT
         )
@@ -72,8 +68,7 @@ class ZenohLink(VehicleLink):
         ]
 
     def _wake(self) -> None:
-        with contextlib.suppress(BlockingIOError):
-            os.write(self._wake_w, b"!")
+        self._wake_pipe.notify()
 
     def _on_odometry(self, msg: fmu.VehicleOdometry) -> None:
         with self._lock:
@@ -105,10 +100,8 @@ class ZenohLink(VehicleLink):
 
     def poll(self, timeout: float) -> bool:
         if timeout > 0 and self._seen == self._taken:
-            select.select([self._wake_r], [], [], timeout)
-        with contextlib.suppress(BlockingIOError):
-            while os.read(self._wake_r, 4096):
-                pass
+            wait_readable([self._wake_pipe.fileno()], timeout)
+        self._wake_pipe.drain()
         with self._lock:
             fresh = self._seen != self._taken
             self.counters.telemetry_received += self._seen - self._taken
@@ -116,7 +109,7 @@ class ZenohLink(VehicleLink):
         return fresh
 
     def fileno(self) -> int:
-        return self._wake_r
+        return self._wake_pipe.fileno()
 
     def state(self) -> VehicleState | None:
         odo = self._odometry
@@ -180,5 +173,4 @@ class ZenohLink(VehicleLink):
         for sub in self._subs:
             sub.close()
         self._setpoints.close()
-        os.close(self._wake_r)
-        os.close(self._wake_w)
+        self._wake_pipe.close()

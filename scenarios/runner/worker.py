@@ -155,6 +155,9 @@ class FlightWorker:
         self.close()
         self.start()
 
+    def _pair_running(self) -> bool:
+        return bool(self._procs) and all(proc.poll() is None for proc in self._procs)
+
     def close(self) -> None:
         for proc in reversed(self._procs):
             if proc.poll() is None:
@@ -186,7 +189,9 @@ class FlightWorker:
             record=str(log),
         )
         budget = 60.0 + WALL_PER_SIM_SECOND * task.scenario.run.timeout
-        result = request_mission(self._session, self.vehicle, mission, timeout=budget)
+        result = request_mission(
+            self._session, self.vehicle, mission, timeout=budget, alive=self._pair_running
+        )
         if result.get("outcome") == "error":
             raise SwerveError(f"the autonomy could not fly it: {result.get('reason')}")
         return row_from_log(task, log)

@@ -1,0 +1,82 @@
+"""The wake-up pipe and the wait of a `swerve fly --serve` that lives for thousands of flights."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from autonomy.link.perception import PerceptionFeed
+from autonomy.link.wake import WakePipe, wait_readable
+from autonomy.mission import MISSION_KEY, Mission, request_mission
+from bridge.errors import SwerveError
+from bridge.scenario import default_scenario
+from bridge.zenoh import SessionConfig, open_session, vehicle_key
+
+
+def _open_fds() -> int:
+    return len(os.listdir("/proc/self/fd"))
+
+
+def test_feeds_closed_after_their_flight_leak_no_descriptor() -> None:
+    before = _open_fds()
+    for _ in range(600):  # two descriptors each: 1,200 would pass select()'s limit of 1,024
+        PerceptionFeed().close()
+    assert _open_fds() == before
+
+
+def test_a_late_wake_up_after_close_writes_nowhere(tmp_path: Path) -> None:
+    pipe = WakePipe()
+    write_fd = pipe._write
+    pipe.close()
+    # The process hands the freed number to the next file it opens: force that here.
+    opened = os.open(tmp_path / "log.mcap", os.O_RDWR | os.O_CREAT)
+    reused = os.dup2(opened, write_fd)
+    try:
+        pipe.notify()  # a Zenoh callback that was still running
+        pipe.close()  # twice is fine
+        assert os.fstat(reused).st_size == 0
+    finally:
+        os.close(reused)
+        os.close(opened)
+
+
+def test_wait_readable_watches_descriptors_above_1024() -> None:
+    pipe = WakePipe()
+    high = os.dup2(pipe.fileno(), 1500)
+    try:
+        start = time.monotonic()
+        wait_readable([high], 0.05)
+        assert 0.04 <= time.monotonic() - start < 1.0  # nothing to read: waited it out
+        pipe.notify()
+        start = time.monotonic()
+        wait_readable([high], 5.0)
+        assert time.monotonic() - start < 1.0  # woke at once
+    finally:
+        os.close(high)
+        pipe.close()
+
+
+def test_a_mission_fails_fast_when_the_process_flying_it_exits() -> None:
+    endpoint = "tcp/127.0.0.1:17548"
+    hub = open_session(SessionConfig(listen=(endpoint,)))
+    client = open_session(SessionConfig(connect=(endpoint,)))
+    key = vehicle_key("v9", MISSION_KEY)
+    accept = hub.declare_queryable(  # accepts, then never reports a result
+        key, lambda q: q.reply(key, json.dumps({"accepted": "x"}).encode())
+    )
+    try:
+        time.sleep(0.3)
+        mission = Mission(scenario=default_scenario(), planner="local_primitives", gaze="owl")
+        dead_at = time.monotonic() + 1.0
+        start = time.monotonic()
+        with pytest.raises(SwerveError, match="a process flying it exited"):
+            request_mission(client, "v9", mission, 60.0, alive=lambda: time.monotonic() < dead_at)
+        assert time.monotonic() - start < 5.0
+    finally:
+        accept.undeclare()
+        client.close()
+        hub.close()
