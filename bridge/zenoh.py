@@ -152,9 +152,7 @@ class TypedPublisher(Generic[T]):
     def __init__(self, session: zenoh.Session, vehicle: str, suffix: str) -> None:
         self.key = vehicle_key(vehicle, suffix)
         self.type: type[T] = message_type(suffix)
-        # Express: each sample leaves at once instead of waiting in a batch; a lockstepped
-        # flight waits for every scan, so batching latency is flight time.
-        self._publisher = session.declare_publisher(self.key, express=True)
+        self._publisher = session.declare_publisher(self.key)
 
     def put(self, message: T) -> None:
         if not isinstance(message, self.type):

@@ -200,17 +200,15 @@ class SitlNode:
             infos = sim.advance(self._setpoint, end - t)
             ap.set_time(sim.time_us)
             self.stats.chunks += 1
+            # Perception first: its way to the autonomy (Zenoh) is the longer one, so the
+            # step's telemetry, sent next, arrives with it rather than before it.
             for info in infos:
-                self._on_collisions(info)
+                self._on_world_step(info)
             last = sim.time_us + PHYSICS_US > target_us
             self._send_due(force if last else ())
             self._send_broadcast()
-            # Listeners (perception) after the telemetry of the same instant: a lockstep
-            # client parses the one while the other is being encoded.
-            for info in infos:
-                self._notify(info)
 
-    def _on_collisions(self, info: StepInfo) -> None:
+    def _on_world_step(self, info: StepInfo) -> None:
         for c in info.collisions:
             self.stats.collisions += 1
             what = "a wall" if c.kind == "static" else f"obstacle {c.obstacle}"
@@ -221,8 +219,6 @@ class SitlNode:
             # A parked, disarmed vehicle is not wrecked by an obstacle sweeping over it.
             if self.sim.scenario.run.on_collision == "crash" and self.autopilot.commander.armed:
                 self.autopilot.commander.crash("Vehicle crashed")
-
-    def _notify(self, info: StepInfo) -> None:
         for listener in self._listeners:
             try:
                 listener(info)
