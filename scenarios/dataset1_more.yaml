@@ -1,7 +1,7 @@
-# dataset1_medium.yaml with another seeded subset of 24 trials per map (trials.seed 1), to fly
-# after it and count with it: `swerve run scenarios/dataset1_medium_seed1.yaml --out DIR_B`,
-# then `swerve metrics DIR --also DIR_B` (trials both subsets hold count once).
-name: dataset1_medium_seed1
+# 12 more trials per map for the maps of dataset1_small/medium.yaml (another seeded subset,
+# trials.seed 1), to fly after them and count with them: `swerve run scenarios/dataset1_more.yaml
+# --out DIR_B`, then `swerve metrics DIR --also DIR_B` (a trial both hold counts once).
+name: dataset1_more
 base:
   seed: 0
   map: {size: [50.0, 50.0], resolution: 1.0, walls: true}
@@ -19,7 +19,7 @@ seeds: 2
 trials:
   start_goal: grid3x3
   max_speed: [2.0, 4.0, 6.0]
-  per_map: 24
+  per_map: 12
   seed: 1
 # The three planners the paper carries to Dataset II (best, worst, and a third kind), so the
 # Dataset I fit applies to the Dataset II runs.
