@@ -45,6 +45,7 @@ from bridge.errors import SwerveError
 
 MAV_RESULT_ACCEPTED, MAV_RESULT_TEMPORARILY_REJECTED = 0, 1
 TIME_EPS = 1e-7  # s: autopilot times are whole microseconds
+HELD_FRAME_WAIT = 2.0  # wall s to wait for a frame while the autopilot holds its clock
 # Our link carries only what the node reads (Hz by MAVLink message id; 0 = off), the way
 # companion computers trim PX4's onboard streams: less to encode, send and parse per step.
 LEAN_STREAMS: dict[int, float] = {
@@ -224,12 +225,16 @@ class FlightNode:
 
         A tick is the first telemetry at least one period after the last tick. In flight it
         also waits for the perception frame of that instant (stamp within half a period),
-        but not longer than `frame_wait`: a quiet sensor is the safety check's business.
+        but not longer than `frame_wait` of wall time while the autopilot's clock runs: a
+        quiet sensor is the safety check's business. While the autopilot holds its clock (a
+        lockstepped SITL waiting for this tick), waiting costs the flight nothing, so the
+        node waits up to HELD_FRAME_WAIT: a loaded machine must not change the flight.
         """
         c = self.config
         keepalive = 1.0 / c.stream_hz
         frame_wait = max(c.perception_timeout / 2.0, keepalive)
         fresh_since: float | None = None
+        fresh_time = 0.0
         fds = [self.link.fileno()] + ([self.feed.fileno()] if self.feed else [])
         while not self._stop:
             self.link.poll(0.0)
@@ -237,7 +242,8 @@ class FlightNode:
             frame = self._new_frame(state)
             now = time.monotonic()
             if state is not None and state.time >= self._last_tick_time + c.period - TIME_EPS:
-                fresh_since = now if fresh_since is None else fresh_since
+                if fresh_since is None:
+                    fresh_since, fresh_time = now, state.time
                 in_flight = self.feed is not None and self._phase in ("engage", "fly")
                 if frame is not None and frame.stamp >= state.time - c.period / 2 - TIME_EPS:
                     self._last_stamp = frame.stamp
@@ -245,6 +251,8 @@ class FlightNode:
                     return _Tick(state, frame if in_flight else None, stamp)
                 # Before OFFBOARD the sensor gets time to come up (a late Zenoh link).
                 patience = c.perception_start_timeout if self._phase == "engage" else frame_wait
+                if state.time <= fresh_time + TIME_EPS:  # the autopilot's clock stands still
+                    patience = max(patience, HELD_FRAME_WAIT)
                 if not in_flight or now - fresh_since > patience:
                     return _Tick(state, None, state.time_ms)
             if now - self._last_send >= keepalive:
