@@ -229,25 +229,29 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
                 mission = pending.get(timeout=0.2)
             except queue.Empty:
                 continue
-            results.put(json.dumps(_fly_reporting(mission, options, session, results)).encode())
+            try:
+                report = _fly_reporting(mission, options, session)
+            except Exception as exc:
+                # A bug: say so to whoever waits for this mission, then stop serving (the
+                # state of this process is not to be trusted), rather than leave them waiting
+                # out the mission budget.
+                reason = f"the autonomy failed: {type(exc).__name__}: {exc}"
+                report = {"id": mission.id, "outcome": "error", "reason": reason}
+                results.put(json.dumps(report).encode())
+                raise
+            results.put(json.dumps(report).encode())
     finally:
         alive.undeclare()
         queryable.undeclare()
         results.undeclare()
 
 
-def _fly_reporting(mission: Mission, options: FlyOptions, session: Any, results: Any) -> dict:
+def _fly_reporting(mission: Mission, options: FlyOptions, session: Any) -> dict:
     try:
         result = fly_once(mission, options, session)
     except SwerveError as exc:
         options.log(f"fly: mission {mission.id}: {exc}")
         return {"id": mission.id, "outcome": "error", "reason": str(exc)}
-    except Exception as exc:
-        # A bug: say so to whoever waits for this mission, then stop serving (the state of
-        # this process is not to be trusted), instead of leaving them waiting out the budget.
-        reason = f"the autonomy failed: {type(exc).__name__}: {exc}"
-        results.put(json.dumps({"id": mission.id, "outcome": "error", "reason": reason}).encode())
-        raise
     options.log(f"fly: mission {mission.id}: {result.outcome}")
     return {"id": mission.id, **summary(result), "reason": result.reason}
 

@@ -91,6 +91,7 @@ def run_metrics(options: MetricsOptions) -> str:
     )
 
     setup_ms = float(np.median(metrics.setup_seconds) * 1e3)
+    survivability = metrics.column("survivability")
     text = [
         f"{dataset.name}: {len(specs)} maps, {int(table.trials.sum())} flights, "
         f"{len(table.combinations)} combinations"
@@ -102,12 +103,11 @@ def run_metrics(options: MetricsOptions) -> str:
         f"(time/map: each metric's own cost; + {setup_ms:.2f} ms shared obstacle generation "
         "and rollout per map)",
         "",
-        _ceiling_line(metrics.column("survivability"), success, table.trials),
+        _ceiling_line(survivability, success, table.trials),
         "",
         report.success_summary(table, max(options.resamples, 100)),
     ]
     curves = None
-    survivability = metrics.column("survivability")
     if options.fit_on is not None:
         reference = report.read_reference_maps(options.fit_on / report.MAPS_CSV)
         curves, shares, own = {}, {}, {}

@@ -246,10 +246,9 @@ class SitlNode:
                 self._heartbeat_wall[i] = wall
 
     def _send_lockstep_time(self) -> None:
-        schedule = self.autopilot.streams[0]
-        names = [n for n in LOCKSTEP_TELEMETRY if not schedule.switched_off(n)]
+        names = self.autopilot.streams[0].forced(LOCKSTEP_TELEMETRY)
         frame = self.autopilot.frame()
-        self.links[0].send_many([BUILDERS[n](frame) for n in names or LOCKSTEP_TELEMETRY])
+        self.links[0].send_many([BUILDERS[name](frame) for name in names])
         self._told_time_at = time.monotonic()
 
     def _send_broadcast(self) -> None:

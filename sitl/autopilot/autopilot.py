@@ -176,8 +176,7 @@ class Autopilot:
         client has not switched off; all of them if it switched off every one."""
         schedule = self.streams[link]
         names = schedule.due(self._time_us)
-        wanted = [name for name in force if not schedule.switched_off(name)] or force
-        for name in wanted:
+        for name in schedule.forced(force):
             if name not in names:
                 names.append(name)
         if not names:

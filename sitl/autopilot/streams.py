@@ -7,6 +7,7 @@ interval behind skips ahead instead of bursting.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from sitl.autopilot.telemetry import BUILDERS, MESSAGE_IDS
@@ -80,6 +81,11 @@ class StreamSchedule:
         """True for a stream this link streams by default that a client turned off."""
         stream = self._streams[name]
         return stream.interval_us <= 0 < stream.default_interval_us
+
+    def forced(self, names: Sequence[str]) -> tuple[str, ...]:
+        """Of `names` (sent whether due or not), those the client has not switched off; all
+        of them if it switched off every one."""
+        return tuple(n for n in names if not self.switched_off(n)) or tuple(names)
 
     def set_interval(self, msg_id: int, interval_us: float, now_us: int) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 off, 0 default, else microseconds.
