@@ -3,8 +3,9 @@
     python -m benchmarks.traced_sitl TRACE.json INSTANCE ZENOH GCS_PORT
 
 Records, on the system-wide monotonic clock (`time.perf_counter_ns` is CLOCK_MONOTONIC on
-Linux, so two processes' stamps compare), when each token arrived and when each perception
-frame started to be published, keyed by simulation time in ms. Written on SIGINT.
+Linux, so two processes' stamps compare), when each token arrived (received and decoded,
+before the autopilot acts on it) and when each perception frame started to be published,
+keyed by simulation time in ms. Written on SIGINT.
 """
 
 from __future__ import annotations
@@ -27,11 +28,12 @@ def main(argv: list[str]) -> int:
     perception = PerceptionService(node, instance, zenoh, None)
     tokens: dict[int, int] = {}
     frames: dict[int, int] = {}
-    on_setpoint = node.autopilot.on_offboard_setpoint
+    handle = node.autopilot.handle
 
-    def token(msg: Any) -> None:
-        tokens.setdefault(msg.time_boot_ms, time.perf_counter_ns())
-        on_setpoint(msg)
+    def traced_handle(msg: Any, link: int) -> list[Any]:
+        if link == 0 and msg.get_type() == "SET_POSITION_TARGET_LOCAL_NED":
+            tokens.setdefault(msg.time_boot_ms, time.perf_counter_ns())
+        return handle(msg, link)
 
     publish = PerceptionPublisher.publish
 
@@ -39,7 +41,7 @@ def main(argv: list[str]) -> int:
         frames.setdefault(round(frame.scan.stamp * 1000), time.perf_counter_ns())
         publish(self, frame)
 
-    node.autopilot.on_offboard_setpoint = token
+    node.autopilot.handle = traced_handle  # type: ignore[method-assign]
     PerceptionPublisher.publish = traced_publish  # type: ignore[method-assign]
     signal.signal(signal.SIGINT, lambda *_: node.stop())
     try:

@@ -172,6 +172,11 @@ class TypedSubscriber(Generic[T]):
 
     The callback runs on a Zenoh thread. Payloads that do not decode are counted in
     `decode_errors` rather than raised there, where no one would see them.
+
+    By default zenoh-python hands each sample from its network thread to a Python thread of
+    the subscriber's own, which costs a thread wake-up per sample. `direct=True` runs the
+    decode and the callback on the network thread itself: for the per-step hot path, with a
+    callback that is short and never blocks (no Zenoh calls, no waiting on locks held long).
     """
 
     def __init__(
@@ -180,12 +185,17 @@ class TypedSubscriber(Generic[T]):
         vehicle: str,
         suffix: str,
         callback: Callable[[T], None],
+        *,
+        direct: bool = False,
     ) -> None:
         self.key = vehicle_key(vehicle, suffix)
         self.type: type[T] = message_type(suffix)
         self.decode_errors = 0
         self._callback = callback
-        self._subscriber = session.declare_subscriber(self.key, self._on_sample)
+        handler: Any = self._on_sample
+        if direct:
+            handler = zenoh.handlers.Callback(self._on_sample, indirect=False)
+        self._subscriber = session.declare_subscriber(self.key, handler)
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:

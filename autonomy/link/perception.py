@@ -43,8 +43,8 @@ class PerceptionFeed:
         from bridge.zenoh import TypedSubscriber
 
         return [
-            TypedSubscriber(session, vehicle, SCAN, self.push),
-            TypedSubscriber(session, vehicle, DETECTIONS, self.push),
+            TypedSubscriber(session, vehicle, SCAN, self.push, direct=True),
+            TypedSubscriber(session, vehicle, DETECTIONS, self.push, direct=True),
         ]
 
     def push(self, message: Scan | Detections) -> None:

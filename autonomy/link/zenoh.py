@@ -63,8 +63,8 @@ class ZenohLink(VehicleLink):
             session, vehicle, TRAJECTORY_SETPOINT
         )
         self._subs = [
-            TypedSubscriber(session, vehicle, VEHICLE_ODOMETRY, self._on_odometry),
-            TypedSubscriber(session, vehicle, VEHICLE_STATUS, self._on_status),
+            TypedSubscriber(session, vehicle, VEHICLE_ODOMETRY, self._on_odometry, direct=True),
+            TypedSubscriber(session, vehicle, VEHICLE_STATUS, self._on_status, direct=True),
         ]
 
     def _wake(self) -> None:

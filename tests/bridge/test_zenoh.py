@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable, Iterator
 
@@ -93,6 +94,43 @@ def test_undecodable_payload_is_counted_not_raised(sessions: tuple) -> None:
     assert sub.decode_errors == 1
     sub.close()
     pub.undeclare()
+
+
+@pytest.mark.parametrize("direct", [False, True])
+def test_direct_subscriber_runs_on_the_network_thread(sessions: tuple, direct: bool) -> None:
+    """`direct=True` decodes and calls back on Zenoh's own thread (no Python thread of the
+    subscriber's); both modes deliver every sample, and undeclaring while samples still
+    arrive returns (no deadlock between the callback and the closing thread)."""
+    _hub, a, b = sessions
+    got: list[tuple[float, str]] = []
+    vehicle = f"v{6 + direct}"
+
+    def on_truth(message: SimTruth) -> None:
+        got.append((message.stamp, type(threading.current_thread()).__name__))
+
+    sub: TypedSubscriber[SimTruth] = TypedSubscriber(b, vehicle, TRUTH, on_truth, direct=direct)
+    publisher: TypedPublisher[SimTruth] = TypedPublisher(a, vehicle, TRUTH)
+    assert wait_until(publisher.matched)
+    for i in range(20):
+        publisher.put(truth(float(i)))
+    assert wait_until(lambda: len(got) == 20)
+    assert [stamp for stamp, _ in got] == [float(i) for i in range(20)]
+    threads = {kind for _, kind in got}
+    assert threads == ({"_DummyThread"} if direct else {"Thread"})
+    stop = threading.Event()
+
+    def keep_publishing() -> None:
+        while not stop.is_set():
+            publisher.put(truth(100.0))
+
+    feeder = threading.Thread(target=keep_publishing)
+    feeder.start()
+    time.sleep(0.05)
+    sub.close()  # while samples still arrive
+    stop.set()
+    feeder.join(2.0)
+    assert not feeder.is_alive()
+    publisher.close()
 
 
 def test_command_queryable_returns_ack(sessions: tuple) -> None:
