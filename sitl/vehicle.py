@@ -87,16 +87,19 @@ _run = cached_entry(_make_run)
 
 
 def _is_position_hold(sp: np.ndarray) -> bool:
-    """A full position (and maybe yaw), nothing that moves it."""
-    return bool(
-        np.all(np.isfinite(sp[SP_POS : SP_POS + 3]))
-        and not np.any(np.isfinite(sp[SP_VEL : SP_ACC + 3]))
-        and not math.isfinite(sp[SP_YAWRATE])
+    """A full position (and maybe yaw), nothing that moves it. (Plain floats: NumPy's
+    reductions cost more than the test on a dozen numbers.)"""
+    values = sp.tolist()
+    isfinite = math.isfinite
+    return (
+        all(isfinite(v) for v in values[SP_POS : SP_POS + 3])
+        and not any(isfinite(v) for v in values[SP_VEL : SP_ACC + 3])
+        and not isfinite(values[SP_YAWRATE])
     )
 
 
 def _tuple(a: np.ndarray) -> tuple[float, ...]:
-    return tuple(float(v) for v in a)
+    return tuple(a.tolist())
 
 
 class Vehicle:
@@ -198,16 +201,16 @@ class Vehicle:
 
     @property
     def state(self) -> VehicleState:
-        x = self._x
-        motors = _tuple(x[MOTOR : MOTOR + 4])
+        x = self._x.tolist()  # one conversion to Python floats, then slices of it
+        motors = tuple(x[MOTOR : MOTOR + 4])
         return VehicleState(
             time=self.time,
-            position=self._position(),
-            velocity=_tuple(x[VEL : VEL + 3]),  # type: ignore[arg-type]
-            acceleration=_tuple(x[ACC : ACC + 3]),  # type: ignore[arg-type]
-            attitude=_tuple(x[QUAT : QUAT + 4]),  # type: ignore[arg-type]
-            angular_velocity=_tuple(x[RATE : RATE + 3]),  # type: ignore[arg-type]
-            on_ground=bool(x[GROUNDED] > 0.5),
+            position=tuple(x[POS : POS + 3]),  # type: ignore[arg-type]
+            velocity=tuple(x[VEL : VEL + 3]),  # type: ignore[arg-type]
+            acceleration=tuple(x[ACC : ACC + 3]),  # type: ignore[arg-type]
+            attitude=tuple(x[QUAT : QUAT + 4]),  # type: ignore[arg-type]
+            angular_velocity=tuple(x[RATE : RATE + 3]),  # type: ignore[arg-type]
+            on_ground=x[GROUNDED] > 0.5,
             armed=self._armed,
             thrust=sum(motors) / 4.0,
             motors=motors,  # type: ignore[arg-type]

@@ -5,6 +5,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 
@@ -54,15 +55,40 @@ def reflect(
     """Bounce discs off the map border: mirror the position, flip the normal velocity.
 
     A disc that touches a border (centre within its radius of it) is mirrored about the line
-    at one radius from the border, so no disc leaves the map.
+    at one radius from the border, so no disc leaves the map. Only a velocity component that
+    points out through the touched border flips, so a disc already heading back keeps going.
+    (A compiled loop: the world steps every obstacle 50 times per simulated second, and on a
+    few dozen numbers NumPy's per-call cost was most of the SITL's world step.)
     """
-    limits = np.array(size, dtype=np.float64)
-    r = radii[:, None]
-    low, high = border_contacts(positions, radii, size)
-    positions = np.where(low, 2.0 * r - positions, positions)
-    positions = np.where(high, 2.0 * (limits - r) - positions, positions)
-    # Flip only where the disc moves outward, so a disc already heading back keeps going.
-    return positions, bounce(velocities, low, high)
+    p = np.asarray(positions, dtype=np.float64)
+    v = np.asarray(velocities, dtype=np.float64)
+    r = np.asarray(radii, dtype=np.float64)
+    return _reflect(p, v, r, float(size[0]), float(size[1]))
+
+
+@numba.njit(cache=True)
+def _reflect(
+    positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray, width: float, height: float
+) -> tuple[np.ndarray, np.ndarray]:
+    out_p = np.empty((positions.shape[0], 2))
+    out_v = np.empty((positions.shape[0], 2))
+    for i in range(positions.shape[0]):
+        r = radii[i]
+        for k in range(2):
+            x = positions[i, k]
+            v = velocities[i, k]
+            limit = width if k == 0 else height
+            low = x < r
+            high = x > limit - r
+            if low:
+                x = 2.0 * r - x
+            if high:
+                x = 2.0 * (limit - r) - x
+            if (low and v < 0.0) or (high and v > 0.0):
+                v = -v
+            out_p[i, k] = x
+            out_v[i, k] = v
+    return out_p, out_v
 
 
 def border_contacts(

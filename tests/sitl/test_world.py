@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from bridge.config import ConfigError
 from bridge.scenario import parse_scenario
-from sitl.motion import ObstacleState, make_motion_model, rollout
+from sitl.motion import ObstacleState, make_motion_model, reflect, rollout
 from sitl.obstacles import generate_obstacles
 from sitl.world import World
 
@@ -158,3 +158,33 @@ def test_rollout_matches_stepping():
     for k in range(50):
         assert np.array_equal(traj[k], w.obstacles.positions)
         w.step(0.1)
+
+
+def _reflect_reference(positions, velocities, radii, size):
+    """The array formulation the compiled `reflect` replaced (kept to pin its results)."""
+    limits = np.array(size, dtype=np.float64)
+    r = radii[:, None]
+    low, high = positions < r, positions > limits - r
+    positions = np.where(low, 2.0 * r - positions, positions)
+    positions = np.where(high, 2.0 * (limits - r) - positions, positions)
+    flip = (low & (velocities < 0)) | (high & (velocities > 0))
+    return positions, np.where(flip, -velocities, velocities)
+
+
+def test_compiled_reflection_matches_the_array_formulation_bit_for_bit():
+    rng = np.random.default_rng(3)
+    size = (12.0, 7.5)
+    for n in (0, 1, 40):
+        radii = rng.uniform(0.2, 1.5, n)
+        positions = rng.uniform(-1.0, 13.0, (n, 2))  # inside, touching and beyond each border
+        velocities = rng.uniform(-3.0, 3.0, (n, 2))
+        velocities[: n // 4] = 0.0
+        got = reflect(positions, velocities, radii, size)
+        want = _reflect_reference(positions, velocities, radii, size)
+        for a, b in zip(got, want, strict=True):
+            assert a.shape == b.shape and a.dtype == b.dtype
+            assert a.tobytes() == b.tobytes()
+    # A map narrower than the disc: both borders touched at once, applied in the same order.
+    one = (np.array([[0.5, 0.5]]), np.array([[1.0, -1.0]]), np.array([1.0]))
+    for a, b in zip(reflect(*one, (1.0, 1.0)), _reflect_reference(*one, (1.0, 1.0)), strict=True):
+        assert a.tobytes() == b.tobytes()
