@@ -98,6 +98,11 @@ def _is_position_hold(sp: np.ndarray) -> bool:
     )
 
 
+def _same_values(a: list[float], b: list[float]) -> bool:
+    """``np.array_equal(a, b, equal_nan=True)`` on a dozen plain floats, at a tenth the cost."""
+    return all(x == y or (x != x and y != y) for x, y in zip(a, b, strict=True))
+
+
 def _tuple(a: np.ndarray) -> tuple[float, ...]:
     return tuple(a.tolist())
 
@@ -182,7 +187,7 @@ class Vehicle:
         if setpoint is not None:
             new = setpoint.as_array()
             # a repeated setpoint (MAVSDK re-sends at 20 Hz) keeps its age for extrapolation
-            if not np.array_equal(new[:SP_AGE], self._sp[:SP_AGE], equal_nan=True):
+            if not _same_values(new[:SP_AGE].tolist(), self._sp[:SP_AGE].tolist()):
                 self._sp = new
         elif not _is_position_hold(self._sp):
             self._sp = hold(self._position(), self._yaw()).as_array()

@@ -7,6 +7,7 @@ vectorised over a batch of candidate paths sampled at the same times.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from autonomy.mapping.grid import OccupancyGrid
@@ -27,9 +28,41 @@ def dynamic_gaps(
     if not len(tracks):
         return np.full((b, k), np.inf)
     predicted = tracks.predict(times)  # (K, N, 2)
-    diff = points[:, :, None, :] - predicted[None, :, :, :]
-    dist = np.sqrt(np.einsum("bkni,bkni->bkn", diff, diff))
-    return (dist - tracks.radii[None, None, :] - radius).min(axis=2)
+    return _min_gaps(
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(predicted, dtype=np.float64),
+        np.ascontiguousarray(tracks.radii, dtype=np.float64),
+        float(radius),
+    )
+
+
+@numba.njit(cache=True)
+def _min_gaps(
+    points: np.ndarray, predicted: np.ndarray, radii: np.ndarray, radius: float
+) -> np.ndarray:
+    """min over tracks n of |points[b, k] - predicted[k, n]| - radii[n] - radius.
+
+    One pass instead of a (B, K, N, 2) difference array: the local planner checks a few
+    hundred candidates at a few dozen times against every track each cycle. Same operations
+    in the same order as the array formulation, so the same bits.
+    """
+    nb, nk = points.shape[0], points.shape[1]
+    out = np.empty((nb, nk))
+    for b in range(nb):
+        for k in range(nk):
+            px, py = points[b, k, 0], points[b, k, 1]
+            best = np.inf
+            for n in range(predicted.shape[1]):
+                dx = px - predicted[k, n, 0]
+                dy = py - predicted[k, n, 1]
+                gap = np.sqrt(dx * dx + dy * dy) - radii[n] - radius
+                if gap != gap:  # NaN wins, as in np.min
+                    best = gap
+                    break
+                if gap < best:
+                    best = gap
+            out[b, k] = best
+    return out
 
 
 def unsafe_samples(

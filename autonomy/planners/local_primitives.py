@@ -23,7 +23,7 @@ import numpy as np
 from autonomy.planners.base import Planner, PlannerLimits, PlanRequest, Trajectory, register
 from autonomy.planners.collision import dynamic_gaps, static_hits
 from autonomy.planners.escape import EscapeConfig, choose_escape
-from autonomy.planners.min_jerk import quintic_coefficients, sample_segments
+from autonomy.planners.min_jerk import peak_norms, quintic_coefficients, sample_segments
 
 
 @dataclass(frozen=True)
@@ -136,9 +136,7 @@ class LocalPrimitives(Planner):
         cfg, lim = self.config, self.limits
         # A start state already past a limit (tracking overshoot) must not exclude all.
         v_cap = max(lim.v_max, float(np.linalg.norm(req.velocity))) * cfg.speed_tolerance
-        within = (np.linalg.norm(v[:, 1:], axis=2).max(axis=1) <= v_cap) & (
-            np.linalg.norm(a[:, 1:], axis=2).max(axis=1) <= lim.a_max * cfg.accel_tolerance
-        )
+        within = (peak_norms(v) <= v_cap) & (peak_norms(a) <= lim.a_max * cfg.accel_tolerance)
         times = req.time + t[1:]
         pts = p[:, 1:]
         unsafe = static_hits(req.grid, pts, lim.radius)

@@ -108,3 +108,25 @@ def sample_segments(
                     v[b, k, i] = v_end[b, i]
                     a[b, k, i] = 0.0
     return p, v, a
+
+
+def peak_norms(x: np.ndarray) -> np.ndarray:
+    """Per path (B, K, 2), the largest vector norm after the first sample (the start state is
+    given, not planned): the same bits as ``np.linalg.norm(x[:, 1:], axis=2).max(axis=1)``."""
+    return _peak_norms(np.ascontiguousarray(x, dtype=np.float64))
+
+
+@numba.njit(cache=True)
+def _peak_norms(x: np.ndarray) -> np.ndarray:
+    out = np.full(x.shape[0], -np.inf)
+    for b in range(x.shape[0]):
+        best = -np.inf
+        for k in range(1, x.shape[1]):
+            sq = x[b, k, 0] * x[b, k, 0] + x[b, k, 1] * x[b, k, 1]
+            if sq != sq:  # NaN wins, as in np.max
+                best = sq
+                break
+            if sq > best:
+                best = sq
+        out[b] = np.sqrt(best)  # the root of the largest square is the largest root
+    return out

@@ -14,7 +14,12 @@ from autonomy.planners.base import (
 )
 from autonomy.planners.collision import dynamic_gaps
 from autonomy.planners.global_primitives import min_time_heuristic
-from autonomy.planners.min_jerk import evaluate, quintic_coefficients, sample_segments
+from autonomy.planners.min_jerk import (
+    evaluate,
+    peak_norms,
+    quintic_coefficients,
+    sample_segments,
+)
 from bridge.errors import SwerveError
 
 PLANNERS = ["global_primitives", "local_primitives", "mpc"]
@@ -35,6 +40,34 @@ def test_quintic_meets_both_boundary_states():
     assert np.allclose(p[0], [p0[0], pf[0]])
     assert np.allclose(v[0], [v0[0], vf[0]])
     assert np.allclose(a[0], [a0[0], af[0]])
+
+
+def test_peak_norms_match_numpy():
+    x = np.random.default_rng(8).normal(size=(50, 9, 2))
+    x[3, 4] = (1e-3, -2e-3)
+    want = np.linalg.norm(x[:, 1:], axis=2).max(axis=1)
+    assert peak_norms(x).tobytes() == want.tobytes()
+
+
+def test_dynamic_gaps_match_the_array_formulation_bit_for_bit():
+    """The compiled gap loop against the (B, K, N, 2) NumPy formulation it replaced."""
+    rng = np.random.default_rng(5)
+    for n_tracks in (1, 7):
+        tracks = tracks_at(
+            2.0,
+            rng.uniform(0, 40, (n_tracks, 2)),
+            rng.uniform(-2, 2, (n_tracks, 2)),
+            rng.uniform(0.3, 1.5, n_tracks),
+        )
+        points = rng.uniform(0, 40, (37, 11, 2))
+        times = 2.0 + 0.1 * np.arange(11)
+        got = dynamic_gaps(tracks, points, times, 0.6)
+        diff = points[:, :, None, :] - tracks.predict(times)[None]
+        dist = np.sqrt(np.einsum("bkni,bkni->bkn", diff, diff))
+        want = (dist - tracks.radii[None, None, :] - 0.6).min(axis=2)
+        assert got.shape == want.shape and got.tobytes() == want.tobytes()
+    assert dynamic_gaps(tracks, points[:, :0], times[:0], 0.6).shape == (37, 0)
+    assert np.isinf(dynamic_gaps(tracks_at(0.0, [], [], []), points, times, 0.6)).all()
 
 
 @pytest.mark.parametrize("brake", [True, False])

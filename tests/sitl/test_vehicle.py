@@ -257,3 +257,17 @@ def test_any_setpoint_sequence_keeps_the_state_finite_and_above_ground(sequence)
         assert all(math.isfinite(x) for x in values)
         assert s.position[2] <= 0.0
         assert all(0.0 <= u <= 1.0 for u in s.motors)
+
+
+def test_setpoint_comparison_is_array_equal_with_nan():
+    from sitl.vehicle import _same_values
+
+    nan = float("nan")
+    cases = [
+        ([1.0, nan, 0.0], [1.0, nan, -0.0]),
+        ([1.0, nan], [1.0, 2.0]),
+        ([nan, nan], [nan, nan]),
+        ([1.0, 2.0], [1.0, 2.5]),
+    ]
+    for a, b in cases:
+        assert _same_values(a, b) == np.array_equal(np.array(a), np.array(b), equal_nan=True)
