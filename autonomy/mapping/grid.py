@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
@@ -95,11 +96,19 @@ class OccupancyGrid:
         directions = np.column_stack((np.cos(scan.angles), np.sin(scan.angles)))
         # Free space: sample each ray from the origin up to just before its end.
         n_steps = int(np.ceil(float(scan.ranges.max()) / step)) + 1
-        s = np.arange(n_steps, dtype=np.float64) * step
         free_len = np.maximum(scan.ranges - self.config.hit_depth, 0.0)
-        mask = s[None, :] < free_len[:, None]
-        pts = origin + s[None, :, None] * directions[:, None, :]
-        self._mark(pts[mask], FREE, scan.stamp)
+        if _mark_free_rays(
+            self.values,
+            self.observed_at,
+            origin,
+            directions,
+            np.ascontiguousarray(free_len, dtype=np.float64),
+            step,
+            n_steps,
+            self.resolution,
+            float(scan.stamp),
+        ):
+            self._clearance = None
         # Occupied: the cell just behind each hit that is not on a moving obstacle.
         if scan.hits.any():
             ends = origin + (scan.ranges + self.config.hit_depth)[:, None] * directions
@@ -115,9 +124,10 @@ class OccupancyGrid:
         i, j = self.cell_of(pts)
         ok = self.inside(i, j)
         i, j = i[ok], j[ok]
+        if ((self.values[i, j] == OCCUPIED) != (value == OCCUPIED)).any():
+            self._clearance = None  # the occupied set changed
         self.values[i, j] = value
         self.observed_at[i, j] = stamp
-        self._clearance = None
 
     def occupied_centres(self) -> np.ndarray:
         """Centres (M, 2) of the occupied cells."""
@@ -164,3 +174,36 @@ class OccupancyGrid:
         dy = np.maximum(jj * res - xy[:, 1, None, None], xy[:, 1, None, None] - (jj + 1) * res)
         dist2 = np.maximum(dx, 0.0) ** 2 + np.maximum(dy, 0.0) ** 2
         return (occ & (dist2 < radius * radius)).any(axis=(1, 2))
+
+
+@numba.njit(cache=True)
+def _mark_free_rays(
+    values: np.ndarray,
+    observed_at: np.ndarray,
+    origin: np.ndarray,
+    directions: np.ndarray,
+    lengths: np.ndarray,
+    step: float,
+    n_steps: int,
+    resolution: float,
+    stamp: float,
+) -> bool:
+    """Mark the cells under samples ``origin + k * step * direction`` (k * step < length) of
+    every ray free, seen at `stamp`; True if a cell stopped being occupied (the clearance
+    map must then be rebuilt). One compiled pass: a scan is ~50 rays x ~30 samples."""
+    cleared = False
+    ni, nj = values.shape
+    for r in range(directions.shape[0]):
+        dx, dy = directions[r, 0], directions[r, 1]
+        for k in range(n_steps):
+            s = k * step
+            if not s < lengths[r]:
+                break
+            i = int(np.floor((origin[0] + s * dx) / resolution))
+            j = int(np.floor((origin[1] + s * dy) / resolution))
+            if 0 <= i < ni and 0 <= j < nj:
+                if values[i, j] == OCCUPIED:
+                    cleared = True
+                values[i, j] = FREE
+                observed_at[i, j] = stamp
+    return cleared

@@ -125,7 +125,9 @@ class Tracker:
             self._correct(rows, z[cols])
             a = self.config.radius_smoothing
             self._r[rows] = (1 - a) * self._r[rows] + a * radii[cols]
-        unmatched = np.setdiff1d(np.arange(len(z)), cols)
+        taken = np.zeros(len(z), dtype=bool)
+        taken[cols] = True
+        unmatched = np.flatnonzero(~taken)  # as np.setdiff1d, without its sort
         if unmatched.size:
             self._spawn(z[unmatched], radii[unmatched])
         self._prune()

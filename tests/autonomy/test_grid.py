@@ -48,3 +48,48 @@ def test_disc_hits_static_is_exact_about_cell_boxes():
     # far: clear; crossing the map border: hit.
     assert hits.tolist() == [False, True, True, False, True]
     assert grid.value_at(np.array([[-1.0, 3.0], [3.0, 3.0]])).tolist() == [OCCUPIED, UNEXPLORED]
+
+
+def _reference_update(values, observed_at, scan: Scan, config: GridConfig) -> None:
+    """The array formulation of the free-space marking the compiled loop replaced."""
+    res = config.resolution
+    origin = np.asarray(scan.origin, dtype=np.float64)
+    step = config.ray_step * res
+    directions = np.column_stack((np.cos(scan.angles), np.sin(scan.angles)))
+    n_steps = int(np.ceil(float(scan.ranges.max()) / step)) + 1
+    s = np.arange(n_steps, dtype=np.float64) * step
+    free_len = np.maximum(scan.ranges - config.hit_depth, 0.0)
+    pts = (origin + s[None, :, None] * directions[:, None, :])[s[None, :] < free_len[:, None]]
+    idx = np.floor(pts / res).astype(np.int64)
+    i, j = idx[:, 0], idx[:, 1]
+    ok = (i >= 0) & (j >= 0) & (i < values.shape[0]) & (j < values.shape[1])
+    values[i[ok], j[ok]] = FREE
+    observed_at[i[ok], j[ok]] = scan.stamp
+
+
+def test_compiled_ray_marking_matches_the_array_formulation():
+    """Free cells and stamps as the array formulation gives them; the clearance map is only
+    rebuilt when the set of occupied cells changes, and then equals a fresh one."""
+    config = GridConfig(size=(30.0, 20.0), resolution=0.5)
+    grid = OccupancyGrid(config)
+    values, observed = grid.values.copy(), grid.observed_at.copy()
+    rng = np.random.default_rng(2)
+    angles = np.linspace(-0.8, 0.8, 41)
+    for k in range(30):
+        origin = tuple(rng.uniform((-2.0, -2.0), (32.0, 22.0)))  # also from outside the map
+        ranges = rng.uniform(0.0, 9.0, angles.size)
+        scan = _scan(origin, angles + rng.uniform(-3, 3), ranges, np.zeros(angles.size, bool), k)
+        grid.update(scan)
+        _reference_update(values, observed, scan, config)
+        assert np.array_equal(grid.values, values)
+        assert np.array_equal(grid.observed_at, observed)
+    grid.values[10, 10] = OCCUPIED  # a wall cell, as a hit would leave it
+    grid._clearance = None
+    before = grid.clearance()
+    grid.update(_scan((1.0, 1.0), [0.0], [2.0], [False], 40.0))  # far from it
+    assert grid.clearance() is before  # nothing occupied changed: kept
+    grid.update(_scan((2.0, 5.25), [0.0], [9.0], [False], 41.0))  # a miss through (10, 10)
+    assert grid.values[10, 10] == FREE
+    fresh = OccupancyGrid(config)
+    fresh.values[:] = grid.values
+    assert np.array_equal(grid.clearance(), fresh.clearance())
