@@ -29,8 +29,10 @@ INSTANCE, ZENOH, GCS_PORT = 29, "tcp/127.0.0.1:17531", 14729
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _sitl(scenario: Path, *extra: str) -> subprocess.Popen:
-    cmd = [sys.executable, "-m", "scenarios.cli", "sitl", str(scenario), "--instance"]
+def _sitl(scenario: Path, *extra: str, trace: Path | None = None) -> subprocess.Popen:
+    """`swerve sitl` on the benchmark's ports; with `trace`, the traced one (traced_sitl)."""
+    program = ["benchmarks.traced_sitl", str(trace)] if trace else ["scenarios.cli", "sitl"]
+    cmd = [sys.executable, "-m", *program, str(scenario), "--instance"]
     cmd += [str(INSTANCE), "--zenoh", ZENOH, "--gcs-port", str(GCS_PORT), *extra]
     return subprocess.Popen(
         cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=os.environ
@@ -53,6 +55,8 @@ class _Timed:
         self.plan: list[float] = []
         self.tick_gap: list[float] = []
         self.wait: list[float] = []
+        self.token_sent: dict[int, int] = {}  # ns by the token's stamp (ms)
+        self.tick_ready: dict[int, int] = {}  # ns by the tick's stamp (ms), in flight
         self._sent = None
         self._last_tick = None
         brain_update, send, wait_tick = node.brain.update, node.link.send_setpoint, node._wait_tick
@@ -67,12 +71,14 @@ class _Timed:
             send(sp)
             if sp.stamp_ms != getattr(self, "_last_stamp", None):  # a tick's token
                 self._last_stamp, self._sent = sp.stamp_ms, time.perf_counter()
+                self.token_sent.setdefault(sp.stamp_ms, time.perf_counter_ns())
 
         def timed_wait():
             tick = wait_tick()
             now = time.perf_counter()
             if node._phase == "fly" and tick is not None and self._sent is not None:
                 self.wait.append(now - self._sent)
+                self.tick_ready[tick.stamp_ms] = time.perf_counter_ns()
                 if self._last_tick is not None:
                     self.tick_gap.append(now - self._last_tick)
             self._last_tick = now
@@ -85,8 +91,8 @@ class _Timed:
         )
 
 
-def _fly(scenario_path: Path, lockstep: bool, goal=None):
-    """Fly one flight with the node in-process; (result, timings, node, wall seconds)."""
+def _fly(scenario_path: Path, lockstep: bool, goal=None, trace: Path | None = None):
+    """Fly one flight with the node in-process; (result, timings, wall seconds)."""
     from autonomy.link.base import Limits
     from autonomy.link.guard import Fence
     from autonomy.link.mavlink import MavlinkLink
@@ -113,9 +119,8 @@ def _fly(scenario_path: Path, lockstep: bool, goal=None):
                       feed=feed, log=lambda _m: None)  # fmt: skip
     timed = _Timed(node)
     extra = ("--lockstep", "--lockstep-timeout", "10") if lockstep else ()
-    sitl = _sitl(
-        scenario_path, *extra, "--param", f"MPC_YAWRAUTO_MAX={math.degrees(v.max_yaw_rate)}"
-    )
+    yaw_rate = f"MPC_YAWRAUTO_MAX={math.degrees(v.max_yaw_rate)}"
+    sitl = _sitl(scenario_path, *extra, "--param", yaw_rate, trace=trace)
     try:
         t0 = time.perf_counter()
         result = node.run()
@@ -129,9 +134,34 @@ def _fly(scenario_path: Path, lockstep: bool, goal=None):
     return result, timed, wall
 
 
-def bench_lockstep_flight(scenario_path: Path) -> None:
+def _transport(
+    sent: dict[int, int], ready: dict[int, int], trace: Path, skip: int = 20
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per lockstep step t -> t + 100 ms: (step wall time, SITL work, transport), in s.
 
-    result, timed, _ = _fly(scenario_path, lockstep=True)
+    Step: the autonomy sends the token for t -> it holds telemetry and frame of t + 100.
+    SITL work (traced in that process): the token decoded -> the frame starts to go out.
+    Transport is the rest: the token's way in, the frame's and telemetry's way back.
+    """
+    from benchmarks.traced_sitl import load_trace
+
+    tokens, frames = load_trace(str(trace))
+    steps = [
+        t for t in sorted(sent)[skip:] if t in tokens and t + 100 in frames and t + 100 in ready
+    ]
+    ns = (
+        np.asarray(
+            [(ready[t + 100] - sent[t], frames[t + 100] - tokens[t]) for t in steps],
+            dtype=np.float64,
+        ).reshape(-1, 2)
+        / 1e9
+    )
+    return ns[:, 0], ns[:, 1], ns[:, 0] - ns[:, 1]
+
+
+def bench_lockstep_flight(scenario_path: Path) -> None:
+    trace = Path(tempfile.mkdtemp()) / "flight-trace.json"
+    result, timed, _ = _fly(scenario_path, lockstep=True, trace=trace)
     gap, wait, plan = (np.asarray(x) for x in (timed.tick_gap, timed.wait, timed.plan))
     sim_s = len(gap) * 0.1
     print(f"lockstep flight (local primitives, default scenario): {result.outcome}, "
@@ -142,6 +172,10 @@ def bench_lockstep_flight(scenario_path: Path) -> None:
     print(f"  token -> next tick ready      {summary_ms(wait)}  (SITL step + transport)")
     rest = gap - wait - plan[: len(gap)] if len(plan) >= len(gap) else gap - wait
     print(f"  rest of the node per step     {summary_ms(rest)}  (incl. being preempted)")
+    _, work, transport = _transport(timed.token_sent, timed.tick_ready, trace)
+    print(f"  SITL stepping work, traced    {summary_ms(work)}")
+    print(f"  transport per step, traced    {summary_ms(transport)}"
+          f"  (as below, in this flight; n={len(work)})")  # fmt: skip
 
 
 def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
@@ -180,7 +214,6 @@ def bench_transport(scenario_path: Path) -> None:
     that process); and the rest, transport: the token's way to the SITL plus the frame's
     and the telemetry's way back until the autonomy holds both (encode, send, wake-ups,
     parse, decode). Also the older estimate: step minus the SITL's in-process work."""
-    import json
 
     from autonomy.link.base import Setpoint
     from autonomy.link.mavlink import MavlinkLink
@@ -194,10 +227,7 @@ def bench_transport(scenario_path: Path) -> None:
     feed = PerceptionFeed()
     handles = feed.subscribe(session, f"v{INSTANCE}")
     trace = Path(tempfile.mkdtemp()) / "trace.json"
-    cmd = [sys.executable, "-m", "benchmarks.traced_sitl", str(trace), str(INSTANCE), ZENOH]
-    sitl = subprocess.Popen(
-        [*cmd, str(GCS_PORT)], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
-    )
+    sitl = _sitl(scenario_path, "--lockstep", "--lockstep-timeout", "10", trace=trace)
     sent: dict[int, int] = {}
     ready: dict[int, int] = {}
     try:
@@ -223,19 +253,7 @@ def bench_transport(scenario_path: Path) -> None:
             h.close()
         session.close()
         link.close()
-    traced = json.loads(trace.read_text())
-    tokens = {int(k): v for k, v in traced["tokens"].items()}
-    frames = {int(k): v for k, v in traced["frames"].items()}
-    steps = [t for t in sorted(sent)[20:] if t in tokens and t + 100 in frames and t + 100 in ready]
-    ns = (
-        np.asarray(
-            [(ready[t + 100] - sent[t], frames[t + 100] - tokens[t]) for t in steps],
-            dtype=np.float64,
-        )
-        / 1e9
-    )
-    step, sitl_work = ns[:, 0], ns[:, 1]
-    transport = step - sitl_work
+    step, sitl_work, transport = _transport(sent, ready, trace)
     print(f"null autonomy in lockstep: wall per step {summary_ms(step)}  ->  "
           f"{0.1 / np.median(step):.0f}x real time  (n={len(step)})")  # fmt: skip
     print(f"  SITL stepping work, traced       {summary_ms(sitl_work)}")

@@ -1,57 +1,58 @@
-"""`swerve sitl --lockstep` with a wall-clock trace of each step, for `bench_lockstep`.
+"""`swerve sitl` with a wall-clock trace of each lockstep step, for `bench_lockstep`.
 
-    python -m benchmarks.traced_sitl TRACE.json INSTANCE ZENOH GCS_PORT
+    python -m benchmarks.traced_sitl TRACE.json SITL-ARGS...
 
-Records, on the system-wide monotonic clock (`time.perf_counter_ns` is CLOCK_MONOTONIC on
-Linux, so two processes' stamps compare), when each token arrived (received and decoded,
-before the autopilot acts on it) and when each perception frame started to be published,
-keyed by simulation time in ms. Written on SIGINT.
+Runs the real `swerve sitl SITL-ARGS...` and records, on the system-wide monotonic clock
+(`time.perf_counter_ns` is CLOCK_MONOTONIC on Linux, so two processes' stamps compare), when
+each token arrived (received and decoded, before the autopilot acts on it) and when each
+perception frame started to be published, keyed by simulation time in ms. Written when the
+SITL exits (SIGINT).
 """
 
 from __future__ import annotations
 
 import json
-import signal
 import sys
 import time
 from typing import Any
 
 
 def main(argv: list[str]) -> int:
-    from bridge.scenario import default_scenario
-    from sitl.node import NodeConfig, SitlNode
-    from sitl.perception_pub import PerceptionPublisher, PerceptionService
+    from scenarios.cli import main as swerve
+    from sitl.autopilot.autopilot import Autopilot
+    from sitl.perception_pub import PerceptionPublisher
 
-    out, instance, zenoh, gcs_port = argv[0], int(argv[1]), argv[2], int(argv[3])
-    config = NodeConfig(instance=instance, lockstep=True, lockstep_timeout=10, gcs_port=gcs_port)
-    node = SitlNode(default_scenario(), config)
-    perception = PerceptionService(node, instance, zenoh, None)
+    out, sitl_args = argv[0], argv[1:]
     tokens: dict[int, int] = {}
     frames: dict[int, int] = {}
-    handle = node.autopilot.handle
+    handle, publish = Autopilot.handle, PerceptionPublisher.publish
 
-    def traced_handle(msg: Any, link: int) -> list[Any]:
+    def traced_handle(self: Autopilot, msg: Any, link: int) -> list[Any]:
         if link == 0 and msg.get_type() == "SET_POSITION_TARGET_LOCAL_NED":
             tokens.setdefault(msg.time_boot_ms, time.perf_counter_ns())
-        return handle(msg, link)
-
-    publish = PerceptionPublisher.publish
+        return handle(self, msg, link)
 
     def traced_publish(self: PerceptionPublisher, frame: Any) -> None:
         frames.setdefault(round(frame.scan.stamp * 1000), time.perf_counter_ns())
         publish(self, frame)
 
-    node.autopilot.handle = traced_handle  # type: ignore[method-assign]
+    Autopilot.handle = traced_handle  # type: ignore[method-assign]
     PerceptionPublisher.publish = traced_publish  # type: ignore[method-assign]
-    signal.signal(signal.SIGINT, lambda *_: node.stop())
     try:
-        node.run()
+        return swerve(["sitl", *sitl_args])
     finally:
-        perception.close()
-        node.close()
-        with open(out, "w") as handle:
-            json.dump({"tokens": tokens, "frames": frames}, handle)
-    return 0
+        with open(out, "w") as handle_out:
+            json.dump({"tokens": tokens, "frames": frames}, handle_out)
+
+
+def load_trace(path: str) -> tuple[dict[int, int], dict[int, int]]:
+    """(tokens, frames): wall ns by simulation time ms."""
+    with open(path) as f:
+        traced = json.load(f)
+    return (
+        {int(k): v for k, v in traced["tokens"].items()},
+        {int(k): v for k, v in traced["frames"].items()},
+    )
 
 
 if __name__ == "__main__":
