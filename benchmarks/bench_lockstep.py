@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+import zenoh
 
 from benchmarks.timing import summary_ms, summary_us
 
@@ -178,9 +180,10 @@ def bench_lockstep_flight(scenario_path: Path) -> None:
           f"  (as below, in this flight; n={len(work)})")  # fmt: skip
 
 
-def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
+def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0) -> np.ndarray:
     """Wall time of the SITL's own work for one lockstep period, in-process: physics, world,
-    sensor, autopilot, telemetry encoding and sending, perception publishing."""
+    sensor, autopilot, telemetry encoding and sending, perception publishing. `idle`: seconds
+    slept before each period, as a lockstepped SITL waits for its autonomy."""
     from autonomy.node import LEAN_STREAMS
     from bridge.scenario import load_scenario
     from bridge.zenoh import SessionConfig, open_session
@@ -198,6 +201,8 @@ def _sitl_work_per_step(scenario_path: Path) -> np.ndarray:
         for _ in range(20):  # warm-up
             node._advance_to(node.sim.time_us + 100_000)
         for _ in range(300):
+            if idle:
+                time.sleep(idle)
             t0 = time.perf_counter()
             node._advance_to(node.sim.time_us + 100_000, LOCKSTEP_TELEMETRY)
             samples.append(time.perf_counter() - t0)
@@ -260,9 +265,89 @@ def bench_transport(scenario_path: Path) -> None:
     print(f"  transport per step, traced       {summary_ms(transport)}"
           "  (token out -> SITL; frame out -> autonomy holds frame + telemetry)")  # fmt: skip
     print(f"  SITL work per step (in-process)  {summary_ms(work)}")
+    rested = _sitl_work_per_step(scenario_path, idle=0.002)
+    print(f"    the same, 2 ms idle before each {summary_ms(rested)}"
+          "  (a process that sleeps between bursts runs them slower here)")  # fmt: skip
     overhead = (np.median(step) - np.median(work)) * 1e3
     print(f"  step - in-process SITL work      median {overhead:.3f} ms"
           "  (also counts the SITL running slower beside a second process)")  # fmt: skip
+
+
+FLOOR_ZENOH, FLOOR_TOKEN_PORT, FLOOR_REPLY_PORT = "tcp/127.0.0.1:17533", 14771, 14772
+
+
+def _floor_steps(steps: int = 400) -> np.ndarray:
+    """Wall time per step of the lockstep protocol's shape with nothing else: a UDP token out;
+    two Zenoh puts and a UDP datagram back (`floor_peer`), waited for as the node waits."""
+    import select
+
+    from autonomy.link.wake import WakePipe
+    from bridge.zenoh import SessionConfig, open_session
+
+    peer = subprocess.Popen(
+        [sys.executable, "-m", "benchmarks.floor_peer", str(FLOOR_TOKEN_PORT),
+         str(FLOOR_REPLY_PORT), FLOOR_ZENOH],
+        cwd=ROOT,
+    )  # fmt: skip
+    session = open_session(SessionConfig(connect=(FLOOR_ZENOH,)))
+    wake, count = WakePipe(), [0]
+
+    def on_sample(_sample) -> None:
+        count[0] += 1
+        if count[0] % 2 == 0:
+            wake.notify()
+
+    subs = [
+        session.declare_subscriber(key, zenoh.handlers.Callback(on_sample, indirect=False))
+        for key in ("bench/floor/detections", "bench/floor/scan")
+    ]
+    reply = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    reply.bind(("127.0.0.1", FLOOR_REPLY_PORT))
+    reply.setblocking(False)
+    token = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    poller = select.poll()
+    poller.register(reply, select.POLLIN)
+    poller.register(wake.fileno(), select.POLLIN)
+    samples = []
+    try:
+        time.sleep(1.0)  # the peer's session up and the subscriptions matched
+        for _ in range(steps + 50):
+            want, got_reply = count[0] + 2, False
+            t0 = time.perf_counter_ns()
+            token.sendto(b"k" * 60, ("127.0.0.1", FLOOR_TOKEN_PORT))
+            deadline = time.monotonic() + 0.5
+            while (count[0] < want or not got_reply) and time.monotonic() < deadline:
+                poller.poll(50)
+                wake.drain()
+                try:
+                    while reply.recv(2048):
+                        got_reply = True
+                except BlockingIOError:
+                    pass
+            samples.append(time.perf_counter_ns() - t0)
+    finally:
+        for sub in subs:
+            sub.undeclare()
+        session.close()
+        wake.close()
+        reply.close()
+        token.close()
+        peer.wait(10)
+    return np.asarray(samples[50:], dtype=np.float64) / 1e9
+
+
+def bench_protocol_floor() -> None:
+    """What the machine charges for the protocol itself (no swerve code on either side):
+    with both processes free to use both cores, and with both pinned to one core."""
+    floor = _floor_steps()
+    print(f"protocol floor per step (UDP token; 2 Zenoh puts + UDP back)  {summary_us(floor)}")
+    cpus = os.sched_getaffinity(0)
+    try:
+        os.sched_setaffinity(0, {min(cpus)})  # the peer process inherits it
+        pinned = _floor_steps()
+    finally:
+        os.sched_setaffinity(0, cpus)
+    print(f"  both processes pinned to one core                          {summary_us(pinned)}")
 
 
 def bench_round_trips() -> None:
@@ -362,6 +447,7 @@ def main() -> None:
         path.write_text(yaml.safe_dump(scenario_to_dict(default_scenario())))
         bench_lockstep_flight(path)
         bench_transport(path)
+        bench_protocol_floor()
         bench_round_trips()
         bench_real_time(path)
 

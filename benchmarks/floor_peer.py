@@ -1,0 +1,41 @@
+"""The far side of `bench_lockstep`'s protocol-floor ping-pong: no simulator, no MAVLink.
+
+    python -m benchmarks.floor_peer UDP_PORT REPLY_PORT ZENOH_ENDPOINT
+
+Per UDP datagram received (the "token"), it does what a lockstepped SITL's step ends with,
+and nothing else: two Zenoh puts (a detections-sized and a scan-sized payload, on the
+benchmark's own keys) and one UDP datagram back (the telemetry). Exits after 3 s of silence.
+"""
+
+from __future__ import annotations
+
+import socket
+import sys
+
+
+def main(argv: list[str]) -> int:
+    from bridge.zenoh import SessionConfig, open_session
+
+    port, reply_port, endpoint = int(argv[0]), int(argv[1]), argv[2]
+    session = open_session(SessionConfig(listen=(endpoint,)))
+    small = session.declare_publisher("bench/floor/detections")
+    large = session.declare_publisher("bench/floor/scan")
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", port))
+    sock.settimeout(3.0)
+    try:
+        while True:
+            try:
+                sock.recv(2048)
+            except TimeoutError:
+                return 0
+            small.put(b"d" * 170)
+            large.put(b"s" * 2200)
+            sock.sendto(b"t" * 230, ("127.0.0.1", reply_port))
+    finally:
+        sock.close()
+        session.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
