@@ -16,6 +16,7 @@ the vehicle and the clock without restarting the process.
 from __future__ import annotations
 
 import math
+import socket
 import threading
 import time
 from collections.abc import Callable
@@ -366,10 +367,16 @@ def run_follow(
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: stop.set())
     conn = open_connection(url)
+    port = getattr(conn, "port", None)
+    if isinstance(port, socket.socket) and port.type == socket.SOCK_DGRAM:
+        # Room for a burst (an autopilot catching up after a stall), so no pose is lost.
+        port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
     listen = endpoint or default_endpoint(instance)
     session = open_session(SessionConfig(listen=(listen,), router=router))
     publisher = PerceptionPublisher(session, vehicle_name(instance), scenario)
     world, sensor = World(scenario), RaySensor(scenario.sensor)
+    world.warm_up()  # compile now, not on the first pose: a stall there loses no frame
+    sensor.scan(world, world.scenario.vehicle.start, 0.0, stamp=0.0)
     try:
         heartbeat = wait_heartbeat(conn, url, timeout=30.0)
         target = heartbeat.get_srcSystem()

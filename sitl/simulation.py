@@ -14,7 +14,7 @@ import numpy as np
 
 from bridge.scenario import Scenario
 from sitl.control import Setpoint
-from sitl.motion import ObstacleState, reflect
+from sitl.motion import ObstacleState
 from sitl.params import McParams, SihParams
 from sitl.sensor import RaySensor, Scan
 from sitl.vehicle import Vehicle, VehicleState
@@ -128,8 +128,7 @@ class Simulation:
         """Compile the jitted physics, obstacle reflection and ray casting now, not on the
         first client's watch (nothing here changes the simulation's state)."""
         self.vehicle.step(None, 0.0)
-        obstacles = self.world.obstacles
-        reflect(obstacles.positions, obstacles.velocities, obstacles.radii, self.scenario.map.size)
+        self.world.warm_up()
         self.sensor.scan(self.world, self.map_xy(), 0.0, stamp=0.0)
 
     @property

@@ -11,7 +11,7 @@ from typing import Literal
 import numpy as np
 
 from bridge.scenario import MapConfig, Scenario
-from sitl.motion import MotionModel, ObstacleState, make_motion_model
+from sitl.motion import MotionModel, ObstacleState, make_motion_model, reflect
 from sitl.obstacles import generate_obstacles
 
 
@@ -96,6 +96,12 @@ class World:
     def step(self, dt: float) -> None:
         self._state = self.motion.step(self._state, dt)
         self.time += dt
+
+    def warm_up(self) -> None:
+        """Compile the obstacles' border reflection now (a result thrown away: the world and
+        its motion model are unchanged), so the first step stalls no one."""
+        s = self._state
+        reflect(s.positions, s.velocities, s.radii, self.scenario.map.size)
 
     def check_collision(self, xy: tuple[float, float], radius: float) -> Collision | None:
         x, y = float(xy[0]), float(xy[1])
