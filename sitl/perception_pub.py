@@ -376,7 +376,6 @@ def run_follow(
     publisher = PerceptionPublisher(session, vehicle_name(instance), scenario)
     world, sensor = World(scenario), RaySensor(scenario.sensor)
     world.warm_up()  # compile now, not on the first pose: a stall there loses no frame
-    sensor.scan(world, world.scenario.vehicle.start, 0.0, stamp=0.0)
     try:
         heartbeat = wait_heartbeat(conn, url, timeout=30.0)
         target = heartbeat.get_srcSystem()

@@ -125,8 +125,8 @@ class Simulation:
         self.last_scan: Scan | None = None
 
     def warm_up(self) -> None:
-        """Compile the jitted physics, obstacle reflection and ray casting now, not on the
-        first client's watch (nothing here changes the simulation's state)."""
+        """Compile the jitted physics and obstacle reflection, and cast one scan, now, not on
+        the first client's watch (nothing here changes the simulation's state)."""
         self.vehicle.step(None, 0.0)
         self.world.warm_up()
         self.sensor.scan(self.world, self.map_xy(), 0.0, stamp=0.0)

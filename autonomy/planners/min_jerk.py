@@ -118,7 +118,7 @@ def peak_norms(x: np.ndarray) -> np.ndarray:
 
 @numba.njit(cache=True)
 def _peak_norms(x: np.ndarray) -> np.ndarray:
-    out = np.full(x.shape[0], -np.inf)
+    out = np.empty(x.shape[0])
     for b in range(x.shape[0]):
         best = -np.inf
         for k in range(1, x.shape[1]):
