@@ -271,14 +271,27 @@ def bench_transport(scenario_path: Path) -> None:
     overhead = (np.median(step) - np.median(work)) * 1e3
     print(f"  step - in-process SITL work      median {overhead:.3f} ms"
           "  (also counts the SITL running slower beside a second process)")  # fmt: skip
+    from benchmarks.zero_decode import zero_decode_transport
+
+    bound = zero_decode_transport(scenario_path, trace.with_name("zero-decode.json"))
+    print(f"  the same, autonomy decoding nothing {summary_ms(bound)}"
+          "  (stamps read from the bytes: the floor for the autonomy's codecs)")  # fmt: skip
 
 
 FLOOR_ZENOH, FLOOR_TOKEN_PORT, FLOOR_REPLY_PORT = "tcp/127.0.0.1:17533", 14771, 14772
 
 
-def _floor_steps(steps: int = 400) -> np.ndarray:
+def _spin(seconds: float) -> None:
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        pass
+
+
+def _floor_steps(steps: int = 400, plan: float = 0.0, work: float = 0.0) -> np.ndarray:
     """Wall time per step of the lockstep protocol's shape with nothing else: a UDP token out;
-    two Zenoh puts and a UDP datagram back (`floor_peer`), waited for as the node waits."""
+    two Zenoh puts and a UDP datagram back (`floor_peer`), waited for as the node waits.
+    `plan`, `work`: seconds this side (the planner) and the peer (the SITL's step) spend busy
+    per step, so each side idles as long as in a flight; `work` is not counted."""
     import select
 
     from autonomy.link.wake import WakePipe
@@ -286,7 +299,7 @@ def _floor_steps(steps: int = 400) -> np.ndarray:
 
     peer = subprocess.Popen(
         [sys.executable, "-m", "benchmarks.floor_peer", str(FLOOR_TOKEN_PORT),
-         str(FLOOR_REPLY_PORT), FLOOR_ZENOH],
+         str(FLOOR_REPLY_PORT), FLOOR_ZENOH, str(work)],
         cwd=ROOT,
     )  # fmt: skip
     session = open_session(SessionConfig(connect=(FLOOR_ZENOH,)))
@@ -324,7 +337,8 @@ def _floor_steps(steps: int = 400) -> np.ndarray:
                         got_reply = True
                 except BlockingIOError:
                     pass
-            samples.append(time.perf_counter_ns() - t0)
+            samples.append(time.perf_counter_ns() - t0 - round(work * 1e9))
+            _spin(plan)
     finally:
         for sub in subs:
             sub.undeclare()
@@ -348,6 +362,8 @@ def bench_protocol_floor() -> None:
     finally:
         os.sched_setaffinity(0, cpus)
     print(f"  both processes pinned to one core                          {summary_us(pinned)}")
+    gapped = _floor_steps(plan=0.0013, work=0.0009)
+    print(f"  each side busy as in the flight (1.3 ms / 0.9 ms per step) {summary_us(gapped)}")
 
 
 def bench_round_trips() -> None:

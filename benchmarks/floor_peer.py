@@ -1,22 +1,25 @@
 """The far side of `bench_lockstep`'s protocol-floor ping-pong: no simulator, no MAVLink.
 
-    python -m benchmarks.floor_peer UDP_PORT REPLY_PORT ZENOH_ENDPOINT
+    python -m benchmarks.floor_peer UDP_PORT REPLY_PORT ZENOH_ENDPOINT [WORK_S]
 
-Per UDP datagram received (the "token"), it does what a lockstepped SITL's step ends with,
-and nothing else: two Zenoh puts (a detections-sized and a scan-sized payload, on the
-benchmark's own keys) and one UDP datagram back (the telemetry). Exits after 3 s of silence.
+Per UDP datagram received (the "token"), it spins WORK_S seconds (a SITL's step, default 0)
+and does what a lockstepped SITL's step ends with, and nothing else: two Zenoh puts (a
+detections-sized and a scan-sized payload, on the benchmark's own keys) and one UDP datagram
+back (the telemetry). Exits after 3 s of silence.
 """
 
 from __future__ import annotations
 
 import socket
 import sys
+import time
 
 
 def main(argv: list[str]) -> int:
     from bridge.zenoh import SessionConfig, open_session
 
     port, reply_port, endpoint = int(argv[0]), int(argv[1]), argv[2]
+    work = float(argv[3]) if len(argv) > 3 else 0.0
     session = open_session(SessionConfig(listen=(endpoint,)))
     small = session.declare_publisher("bench/floor/detections")
     large = session.declare_publisher("bench/floor/scan")
@@ -29,6 +32,9 @@ def main(argv: list[str]) -> int:
                 sock.recv(2048)
             except TimeoutError:
                 return 0
+            end = time.perf_counter() + work
+            while time.perf_counter() < end:
+                pass
             small.put(b"d" * 170)
             large.put(b"s" * 2200)
             sock.sendto(b"t" * 230, ("127.0.0.1", reply_port))
