@@ -160,6 +160,7 @@ class McapSink:
 
 
 _BATCH = 2000  # queue items between flush-deadline checks
+SUBSCRIPTION_DRAIN_TIMEOUT = 2.0  # s: for samples a closing subscription still delivers
 
 
 def _scenario_spec(_topic: str) -> ChannelSpec:
@@ -202,7 +203,7 @@ class Recorder:
         self._messages = 0
         self._bytes = 0
         self._last_log_time = 0
-        self._subscriptions: list[Any] = []
+        self._subscriptions: list[tuple[Any, threading.Event]] = []
         self._deriver = VisualDeriver() if visuals else None
         self._error: BaseException | None = None
         self._enqueue(_METADATA, METADATA_NAME, self.info.metadata(), 0)
@@ -286,7 +287,9 @@ class Recorder:
         from bridge.zenoh import subscribe_raw
 
         namespace = f"swerve/{vehicle or self.info.vehicle}/**"
-        self._subscriptions.append(subscribe_raw(session, namespace, self.record_payload))
+        done = threading.Event()
+        subscription = subscribe_raw(session, namespace, self.record_payload, done.set)
+        self._subscriptions.append((subscription, done))
 
     # -- writer thread -----------------------------------------------------------------
 
@@ -379,9 +382,15 @@ class Recorder:
         return RecorderStats(self._messages, self._bytes, dict(self._dropped))
 
     def close(self) -> RecorderStats:
-        """Stop subscriptions, drain the queue, write the summary; returns what was written."""
-        for subscription in self._subscriptions:
+        """Stop subscriptions, drain the queue, write the summary; returns what was written.
+
+        What a subscription took before it was undeclared is still on its way to the queue:
+        it belongs to the recording, so it is waited for (a bounded wait, as a wedged Zenoh
+        thread must not hang the flight's shutdown)."""
+        for subscription, _done in self._subscriptions:
             subscription.undeclare()
+        for _subscription, done in self._subscriptions:
+            done.wait(SUBSCRIPTION_DRAIN_TIMEOUT)
         self._subscriptions.clear()
         self._stopping = True
         self._wake.set()

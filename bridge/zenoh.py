@@ -241,16 +241,23 @@ class Latest(Generic[T]):
 RawCallback = Callable[[str, bytes, int | None], None]
 
 
-def subscribe_raw(session: zenoh.Session, key_expr: str, callback: RawCallback) -> Any:
+def subscribe_raw(
+    session: zenoh.Session,
+    key_expr: str,
+    callback: RawCallback,
+    on_done: Callable[[], None] | None = None,
+) -> Any:
     """Every sample matching `key_expr` as (key, payload bytes, attached stamp ns or None).
 
-    For recorders and bridges that pass payloads through without decoding them.
+    For recorders and bridges that pass payloads through without decoding them. Samples
+    taken before `undeclare()` may still be handed to `callback` after it returns (from the
+    subscriber's own thread); `on_done` runs once the last of them has been.
     """
 
     def on_sample(sample: zenoh.Sample) -> None:
         callback(str(sample.key_expr), sample.payload.to_bytes(), attachment_stamp(sample))
 
-    return session.declare_subscriber(key_expr, on_sample)
+    return session.declare_subscriber(key_expr, zenoh.handlers.Callback(on_sample, on_done))
 
 
 def declare_command_queryable(

@@ -155,6 +155,45 @@ def test_records_zenoh_keys_with_attached_stamps(tmp_path: Path) -> None:
     assert [m.log_time for m in truths] == [round(0.1 * i * 1e9) for i in range(20)]
 
 
+def test_close_while_samples_stream_in_keeps_what_was_delivered(tmp_path: Path) -> None:
+    """Samples the subscription took before it was undeclared are part of the recording:
+    close() waits for them instead of counting them as dropped."""
+    hub = open_session(SessionConfig(listen=("tcp/127.0.0.1:17423",)))
+    recorder_session = open_session(SessionConfig(connect=("tcp/127.0.0.1:17423",)))
+    stop = threading.Event()
+    try:
+        for trial in range(5):
+            recorder = Recorder.to_file(tmp_path / f"s{trial}.mcap", RecordingInfo(vehicle="v7"),
+                                        visuals=False)  # fmt: skip
+            recorder.attach_zenoh(recorder_session)
+            publisher: TypedPublisher[SimTruth] = TypedPublisher(hub, "v7", TRUTH)
+            deadline = time.monotonic() + 5.0
+            while not publisher.matched() and time.monotonic() < deadline:
+                time.sleep(0.01)
+
+            def flood(pub=publisher) -> None:
+                for i in range(20_000):  # bounded: about a second at most
+                    if stop.is_set():
+                        return
+                    pub.put(SimTruth(1e-3 * i, VehicleTruth((i, 1), (0, 0), 0.0), [], [], []))
+
+            stop.clear()
+            thread = threading.Thread(target=flood)
+            thread.start()
+            time.sleep(0.05)
+            stats = recorder.close()
+            stop.set()
+            thread.join()
+            publisher.close()
+            assert stats.dropped == {}, f"trial {trial}: {stats.summary()}"
+            _channels, messages, _metadata = read_all(tmp_path / f"s{trial}.mcap")
+            assert sum(topic == "swerve/v7/sim/truth" for topic, _m in messages) > 0
+    finally:
+        stop.set()
+        recorder_session.close()
+        hub.close()
+
+
 CHILD = textwrap.dedent(
     """
     import sys, time
