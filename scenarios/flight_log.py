@@ -58,7 +58,10 @@ NAV_STATE_MODES = {
 }
 
 _HEARTBEAT = 0
+_COMMAND_ACK = 77
 _SET_POSITION_TARGET_LOCAL_NED = 84
+_MAV_CMD_DO_SET_MODE = 176
+_MAV_RESULT_ACCEPTED = 0
 _MAV_AUTOPILOT_PX4 = 12
 _POSITION_IGNORED = 0b111
 
@@ -142,6 +145,7 @@ def _check_version(path: Path, metadata: dict[str, dict[str, str]]) -> None:
 def _frames(records: list[tuple[int, bytes]]) -> tuple[list, list]:
     """Autopilot modes and position setpoints from raw MAVLink 2 frames (header parse only)."""
     modes: list[tuple[float, str]] = []
+    mode_acks: list[float] = []
     setpoints: list[tuple[float, float, float, float]] = []
     for log_time, frame in records:
         if len(frame) < 12 or frame[0] != 0xFD:
@@ -156,13 +160,35 @@ def _frames(records: list[tuple[int, bytes]]) -> tuple[list, list]:
             )
             if autopilot == _MAV_AUTOPILOT_PX4 and frame[6] == 1 and base_mode & 1:
                 modes.append((t, px4_mode_name(custom_mode)))
+        elif msgid == _COMMAND_ACK and frame[6] == 1:
+            command, result = struct.unpack_from("<HB", payload.ljust(3, b"\0"))
+            if command == _MAV_CMD_DO_SET_MODE and result == _MAV_RESULT_ACCEPTED:
+                mode_acks.append(t)
         elif msgid == _SET_POSITION_TARGET_LOCAL_NED:
             values = struct.unpack_from("<I11fH", payload.ljust(53, b"\0"))
             x, y, z, mask = values[1], values[2], values[3], values[12]
             if mask & _POSITION_IGNORED:
                 x = y = z = np.nan
             setpoints.append((t, x, y, z))
-    return modes, setpoints
+    return commanded_mode_times(modes, mode_acks), setpoints
+
+
+def commanded_mode_times(modes: list[tuple[float, str]], acks: list[float]) -> list:
+    """Mode samples with each commanded change moved to when the autopilot accepted it.
+
+    HEARTBEATs come at 1 Hz, so a change shows up to a second late, and the flight's time
+    and path (counted from OFFBOARD) would come out short. A change with an accepted
+    DO_SET_MODE since the previous heartbeat happened at the last such ACK; one without (a
+    failsafe, an RC switch) stays at the heartbeat that first shows it.
+    """
+    out: list[tuple[float, str]] = []
+    for t, mode in modes:
+        if out and mode != out[-1][1]:
+            since = out[-1][0]
+            accepted = [a for a in acks if since < a <= t]
+            t = accepted[-1] if accepted else t
+        out.append((t, mode))
+    return out
 
 
 def _collect(reader: Any, f: Any, summary: Any, topics: list[str]) -> dict[str, list]:

@@ -103,19 +103,24 @@ def test_every_channel_present_with_its_schema(flight: tuple[Path, dict]) -> Non
 
 
 def _independent(path: Path, goal_tolerance: float) -> tuple[float, float]:
-    """Path length and min clearance from /sim/truth, the window found with pymavlink."""
+    """Path length and min clearance from /sim/truth, the window found with pymavlink: from
+    the accepted DO_SET_MODE that the first OFFBOARD heartbeat (1 Hz) confirms."""
     _summary, messages = _read(path)
     parser = mavlink.MAVLink(None)
-    offboard = math.inf
+    offboard, other_mode_at, accepted_at = math.inf, -math.inf, -math.inf
     for topic, message in messages:
         if topic == "/mavlink" and math.isinf(offboard):
+            t = message.log_time * 1e-9
             for msg in parser.parse_buffer(bytearray(message.data)) or []:
-                if (
-                    msg.get_type() == "HEARTBEAT"
-                    and msg.autopilot == 12
-                    and (msg.custom_mode >> 16 & 0xFF) == 6
-                ):
-                    offboard = min(offboard, message.log_time * 1e-9)
+                if msg.get_srcComponent() != 1:
+                    continue
+                if msg.get_type() == "COMMAND_ACK" and msg.command == 176 and msg.result == 0:
+                    accepted_at = t
+                elif msg.get_type() == "HEARTBEAT" and msg.autopilot == 12:
+                    if (msg.custom_mode >> 16 & 0xFF) != 6:
+                        other_mode_at = t
+                    elif math.isinf(offboard):
+                        offboard = accepted_at if accepted_at > other_mode_at else t
     truths = sorted(
         (SimTruth.from_json(m.data) for t, m in messages if t == f"swerve/v{INSTANCE}/sim/truth"),
         key=lambda tr: tr.stamp,
@@ -151,6 +156,8 @@ def test_analyze_agrees_with_the_flight(flight: tuple[Path, dict], tmp_path: Pat
     assert report["path_length_m"] == pytest.approx(length, rel=1e-9)
     assert report["min_clearance_m"] == pytest.approx(clearance, rel=1e-9)
     assert report["path_length_m"] == pytest.approx(float(reported["path_m"]), rel=0.1)
+    # timed from the accepted OFFBOARD switch, not from the 1 Hz heartbeat that shows it
+    assert report["time_s"] == pytest.approx(float(reported["time_s"]), abs=0.1 + 1e-6)
     assert report["time_in_mode_s"].get("OFFBOARD", 0.0) > 1.0
     assert report["setpoints"]["rate_hz"] > 5.0
     header = png.read_bytes()[:24]
