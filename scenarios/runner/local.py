@@ -16,7 +16,7 @@ from pathlib import Path
 from scenarios.runner.lifetime import die_with_parent
 from scenarios.runner.plan import FlightTask
 from scenarios.runner.store import FlightRow
-from scenarios.runner.worker import FlightWorker
+from scenarios.runner.worker import STOP_GRACE_S, FlightWorker
 
 
 def _exit_on_sigterm(signum: int, frame: object) -> None:
@@ -64,6 +64,7 @@ def run_local(
         task_q.put(None)
     for p in procs:
         p.start()
+    finished = False
     try:
         remaining = len(tasks)
         while remaining:
@@ -75,11 +76,16 @@ def run_local(
                 continue
             remaining -= 1
             yield row
+        finished = True
     finally:
-        _stop(procs)
+        # Done: each worker has its end-of-tasks marker and shuts its pair down by itself;
+        # a SIGTERM then would only cut that short. Stopped early: terminate at once.
+        _stop(procs, own_exit=2 * STOP_GRACE_S if finished else 0.0)
 
 
-def _stop(procs: list, grace: float = 10.0) -> None:
+def _stop(procs: list, own_exit: float = 0.0, grace: float = 10.0) -> None:
+    for p in procs:
+        p.join(own_exit)
     for p in procs:
         if p.is_alive():
             p.terminate()

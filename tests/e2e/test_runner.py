@@ -64,6 +64,7 @@ def reference(dataset, tmp_path_factory) -> Path:
     proc = swerve_run(dataset, out, "--workers", "2", "--first-instance", "70")
     output, _ = proc.communicate(timeout=420)
     assert proc.returncode == 0, output
+    assert "Traceback" not in output, output  # workers wind down by themselves, unhurried
     return out
 
 
