@@ -56,7 +56,12 @@ def run_bridge_command(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    where = args.router or ", ".join(config.listen + config.connect)
+    if args.router:
+        where = f"router {args.router}"
+    elif config.connect:  # it listens too, on a port of the system's choosing: not news
+        where = f"joined {', '.join(config.connect)}"
+    else:
+        where = f"listening on {', '.join(config.listen)}"
     try:
         stats = run_bridge(
             urls,
