@@ -129,7 +129,8 @@ def open_session(config: SessionConfig | None = None) -> zenoh.Session:
     try:
         return zenoh.open(config.to_zenoh())
     except zenoh.ZError as exc:
-        where = config.router or ", ".join(config.listen + config.connect)
+        named = [e for e in config.listen if e != LOOPBACK_EPHEMERAL] + list(config.connect)
+        where = config.router or ", ".join(named)
         raise SwerveError(f"zenoh: {where}: cannot open session, {_short(exc)}") from None
 
 
