@@ -10,6 +10,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import queue
 import signal
+import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
@@ -84,13 +85,19 @@ def run_local(
 
 
 def _stop(procs: list, own_exit: float = 0.0, grace: float = 10.0) -> None:
-    for p in procs:
-        p.join(own_exit)
+    _join_all(procs, own_exit)
     for p in procs:
         if p.is_alive():
             p.terminate()
+    _join_all(procs, grace)
     for p in procs:
-        p.join(grace)
         if p.is_alive():
             p.kill()
             p.join()
+
+
+def _join_all(procs: list, seconds: float) -> None:
+    """Wait up to `seconds` in all for the processes to end (they end side by side)."""
+    deadline = time.monotonic() + seconds
+    for p in procs:
+        p.join(max(deadline - time.monotonic(), 0.0))
