@@ -25,7 +25,7 @@ import numpy as np
 import yaml
 import zenoh
 
-from benchmarks.timing import summary_ms, summary_us
+from benchmarks.timing import spin, summary_ms, summary_us
 
 INSTANCE, ZENOH, GCS_PORT = 29, "tcp/127.0.0.1:17531", 14729
 ROOT = Path(__file__).resolve().parents[1]
@@ -281,12 +281,6 @@ def bench_transport(scenario_path: Path) -> None:
 FLOOR_ZENOH, FLOOR_TOKEN_PORT, FLOOR_REPLY_PORT = "tcp/127.0.0.1:17533", 14771, 14772
 
 
-def _spin(seconds: float) -> None:
-    end = time.perf_counter() + seconds
-    while time.perf_counter() < end:
-        pass
-
-
 def _floor_steps(steps: int = 400, plan: float = 0.0, work: float = 0.0) -> np.ndarray:
     """Wall time per step of the lockstep protocol's shape with nothing else: a UDP token out;
     two Zenoh puts and a UDP datagram back (`floor_peer`), waited for as the node waits.
@@ -338,7 +332,7 @@ def _floor_steps(steps: int = 400, plan: float = 0.0, work: float = 0.0) -> np.n
                 except BlockingIOError:
                     pass
             samples.append(time.perf_counter_ns() - t0 - round(work * 1e9))
-            _spin(plan)
+            spin(plan)
     finally:
         for sub in subs:
             sub.undeclare()

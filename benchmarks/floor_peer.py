@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import socket
 import sys
-import time
 
 
 def main(argv: list[str]) -> int:
+    from benchmarks.timing import spin
     from bridge.zenoh import SessionConfig, open_session
 
     port, reply_port, endpoint = int(argv[0]), int(argv[1]), argv[2]
@@ -32,9 +32,7 @@ def main(argv: list[str]) -> int:
                 sock.recv(2048)
             except TimeoutError:
                 return 0
-            end = time.perf_counter() + work
-            while time.perf_counter() < end:
-                pass
+            spin(work)
             small.put(b"d" * 170)
             large.put(b"s" * 2200)
             sock.sendto(b"t" * 230, ("127.0.0.1", reply_port))

@@ -20,6 +20,13 @@ def time_calls(fn: Callable[[], object], repeats: int, warmup: int = 10) -> np.n
     return out
 
 
+def spin(seconds: float) -> None:
+    """Stay busy (not asleep) for `seconds`: stands in for a planner's or a SITL's work."""
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        pass
+
+
 def summary_us(samples: np.ndarray) -> str:
     us = samples * 1e6
     return f"median {np.median(us):8.1f} us   p95 {np.percentile(us, 95):8.1f} us"

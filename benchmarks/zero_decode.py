@@ -94,7 +94,9 @@ def zero_decode_transport(scenario_path: Path, trace: Path, steps: int = 400) ->
                     data, remote = sock.recvfrom(65536)
                 except BlockingIOError:
                     break
-                now_ms = odometry_ms(data) or now_ms
+                stamp = odometry_ms(data)
+                if stamp is not None:
+                    now_ms = stamp
             if now_ms % 100 or now_ms == answered or halves.get(now_ms, 0) < 2:
                 continue
             ready[now_ms] = time.perf_counter_ns()

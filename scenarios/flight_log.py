@@ -173,7 +173,9 @@ def _frames(records: list[tuple[int, bytes]]) -> tuple[list, list]:
     return commanded_mode_times(modes, mode_acks), setpoints
 
 
-def commanded_mode_times(modes: list[tuple[float, str]], acks: list[float]) -> list:
+def commanded_mode_times(
+    modes: list[tuple[float, str]], acks: list[float]
+) -> list[tuple[float, str]]:
     """Mode samples with each commanded change moved to when the autopilot accepted it.
 
     HEARTBEATs come at 1 Hz, so a change shows up to a second late, and the flight's time
