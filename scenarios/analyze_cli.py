@@ -38,10 +38,16 @@ def run(args: argparse.Namespace) -> int:
 
         target = path.with_name(path.stem + ".recovered.mcap")
         result = recover(path, target)
-        state = "was complete" if result.complete else "was cut short"
+        state = "was complete" if result.complete else "was cut short or damaged"
+        lost = ""
+        if result.corrupt_chunks or result.lost_bytes or result.orphans:
+            lost = (
+                f" ({result.corrupt_chunks} corrupt chunks skipped, {result.lost_bytes} bytes"
+                f" unreadable, {result.orphans} messages without their channel)"
+            )
         print(
             f"analyze: {path} {state}; {result.messages} messages on {result.channels} "
-            f"channels saved to {target}",
+            f"channels saved to {target}{lost}",
             file=sys.stderr,
         )
         path = target
