@@ -60,6 +60,8 @@ class RandomObstacles:
     clearance: float = bounded(8.0, ge=0)
     speed_range: Vec2 | None = None  # per-obstacle uniform speeds (Dataset II)
     radius_range: Vec2 | None = None  # per-obstacle uniform radii (Dataset II)
+    # default: swerve's draw; reference: the paper code's draw (sitl/obstacles.py)
+    draw: Literal["default", "reference"] = "default"
 
 
 @dataclass(frozen=True)

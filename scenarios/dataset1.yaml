@@ -20,6 +20,7 @@ trials:
   start_goal: grid3x3
   max_speed: [2.0, 4.0, 6.0]
   per_map: 216
+  draw: per_trial  # the paper code's protocol; per_map: one map for all trials
 # The three planners the paper carries to Dataset II (best, worst, and a third kind), so the
 # Dataset I fit applies to the Dataset II runs.
 combinations:

@@ -19,6 +19,7 @@ trials:
   start_goal: grid3x3
   max_speed: [2.0, 4.0, 6.0]
   per_map: 216
+  draw: per_trial  # the paper code's protocol; per_map: one map for all trials
 combinations:
   - {planner: local_primitives, gaze: fullrange}
   - {planner: global_primitives, gaze: finean}

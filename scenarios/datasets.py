@@ -12,6 +12,12 @@ errors name the file, the key and the value in one line. Expansion is determinis
 - trials: start/goal pairs (pair-major) x max speeds; `per_map` keeps a fixed subset per map,
   drawn from a generator seeded by (trials.seed, scenario seed, map_id); every kept trial is
   flown by every combination.
+- obstacles (`trials.draw`): `per_trial` is the paper code's protocol: every trial draws its
+  own obstacles with the reference draw (`obstacles.random.draw: reference`, seeded by the
+  map's scenario seed, kept clear of that trial's start), and the map's metrics use the
+  obstacles drawn from the reference default start (5, 5) m. `per_map` draws one map per
+  map (clear of `base.vehicle.start`) that every trial flies and the metrics measure: the
+  cleaner experiment, metric and flights on the same obstacles.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ import functools
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, Literal, NoReturn
 
 import numpy as np
 
@@ -42,7 +48,11 @@ Vec2 = tuple[float, float]
 Combination = AutonomyConfig  # one planner x gaze pair
 GRID3X3 = "grid3x3"
 _TOP_KEYS = ("name", "base", "grid", "seeds", "trials", "combinations")
-_TRIAL_KEYS = ("start_goal", "max_speed", "per_map", "seed")
+_TRIAL_KEYS = ("start_goal", "max_speed", "per_map", "seed", "draw")
+PER_TRIAL = "per_trial"
+PER_MAP = "per_map"
+DRAWS = (PER_TRIAL, PER_MAP)
+REFERENCE_METRIC_START: Vec2 = (5.0, 5.0)  # the reference code's default MAV start, m
 
 
 @dataclass(frozen=True)
@@ -71,6 +81,7 @@ class TrialsConfig:
     max_speed: tuple[float, ...]
     per_map: int | None  # None: every trial
     seed: int = 0
+    draw: Literal["per_trial", "per_map"] = PER_MAP  # see the module docstring
 
 
 @dataclass(frozen=True)
@@ -99,7 +110,8 @@ class MapSpec:
     map_id: int
     setting: tuple[tuple[str, Any], ...]  # grid key -> the value this map uses
     seed_index: int
-    scenario: Scenario
+    scenario: Scenario  # per_trial: drawn from REFERENCE_METRIC_START, as the metrics see it
+    draw: Literal["per_trial", "per_map"] = PER_MAP
 
 
 @dataclass(frozen=True)
@@ -243,7 +255,12 @@ def _parse_trials(source: str, data: Any, base: Scenario) -> TrialsConfig:
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         _fail(source, "trials.seed", "expected an integer >= 0", seed)
-    return TrialsConfig(pairs, tuple(float(s) for s in speeds), per_map, seed)
+    draw = data.get("draw", PER_MAP)
+    if draw not in DRAWS:
+        _fail(source, "trials.draw", f"expected one of {', '.join(DRAWS)}", draw)
+    if draw == PER_TRIAL and base.obstacles.random is None:
+        _fail(source, "trials.draw", "per_trial needs base.obstacles.random", draw)
+    return TrialsConfig(pairs, tuple(float(s) for s in speeds), per_map, seed, draw)
 
 
 def _parse_combinations(source: str, data: Any, base: Scenario) -> tuple[Combination, ...]:
@@ -282,8 +299,11 @@ def expand_maps(dataset: Dataset) -> tuple[MapSpec, ...]:
             data = apply_overrides(base_data, dict(setting))
             data["seed"] = seed
             data["name"] = f"{dataset.name}-{map_id:04d}"
+            if dataset.trials.draw == PER_TRIAL:
+                data["obstacles"]["random"]["draw"] = "reference"
+                data["vehicle"]["start"] = list(REFERENCE_METRIC_START)
             scenario = parse_scenario(data, f"{dataset.source}: map {map_id}")
-            maps.append(MapSpec(map_id, tuple(setting), seed_index, scenario))
+            maps.append(MapSpec(map_id, tuple(setting), seed_index, scenario, dataset.trials.draw))
     return tuple(maps)
 
 
@@ -330,8 +350,9 @@ def expand_trials(dataset: Dataset, maps: tuple[MapSpec, ...] | None = None) -> 
 def frozen_obstacles(scenario: Scenario, state: ObstacleState | None = None) -> Scenario:
     """The scenario with its generated obstacles written out as explicit items.
 
-    A map's obstacles then stay the same whatever start a trial uses (generation keeps
-    clear of `vehicle.start`, so regenerating per trial would change the map).
+    The obstacles then stay what they were drawn as whatever start the vehicle is given
+    (generation keeps clear of `vehicle.start`, so regenerating would change them), and the
+    scenario a flight records holds them explicitly.
     """
     state = generate_obstacles(scenario) if state is None else state
     items = tuple(
@@ -347,10 +368,26 @@ def _frozen_map(scenario: Scenario) -> Scenario:
     return frozen_obstacles(scenario)
 
 
+def obstacle_origin(spec: MapSpec, trial: Trial) -> tuple[int, Vec2]:
+    """The (seed, start) whose draw gives the obstacles `trial` flies among.
+
+    `per_trial`: the map's seed and the trial's own start; `per_map`: the map's seed and
+    the start the map was drawn from. A scenario with that seed, `vehicle.start` and the
+    map's `obstacles.random` regenerates exactly the flown obstacles.
+    """
+    start = trial.start if spec.draw == PER_TRIAL else spec.scenario.vehicle.start
+    return spec.scenario.seed, (float(start[0]), float(start[1]))
+
+
 def trial_scenario(spec: MapSpec, trial: Trial) -> Scenario:
-    """The scenario one flight runs: the map's obstacles, the trial's start, goal, speed and
-    planner combination. Obstacles are generated once per map (cached), not per trial."""
-    scenario = _frozen_map(spec.scenario)
+    """The scenario one flight runs: its obstacles, the trial's start, goal, speed and
+    planner combination. `per_map`: the map's obstacles, generated once (cached);
+    `per_trial`: drawn clear of the trial's start (cached per start)."""
+    drawn = spec.scenario
+    if spec.draw == PER_TRIAL:
+        vehicle = dataclasses.replace(drawn.vehicle, start=obstacle_origin(spec, trial)[1])
+        drawn = dataclasses.replace(drawn, vehicle=vehicle)
+    scenario = _frozen_map(drawn)
     vehicle = dataclasses.replace(
         scenario.vehicle, start=trial.start, goal=trial.goal, max_speed=trial.max_speed
     )

@@ -16,6 +16,7 @@ from scenarios.datasets import (
     expand_maps,
     expand_trials,
     load_dataset,
+    obstacle_origin,
     trial_scenario,
 )
 from scenarios.runner.store import FlightStore
@@ -30,6 +31,8 @@ class FlightTask:
     trial: Trial
     scenario: Scenario
     log: str  # relative to the batch directory
+    obstacle_seed: int = 0  # with obstacle_start: the draw that gives the flown obstacles
+    obstacle_start: tuple[float, float] = (0.0, 0.0)
 
     @property
     def key(self) -> tuple[int, int, str, str]:
@@ -56,11 +59,13 @@ def plan_batch(dataset_path: str | Path, directory: str | Path) -> BatchPlan:
     dataset = load_dataset(dataset_path)
     maps = expand_maps(dataset)
     by_id = {m.map_id: m for m in maps}
-    tasks = tuple(
-        FlightTask(trial, trial_scenario(by_id[trial.map_id], trial), log_name(trial))
-        for trial in expand_trials(dataset, maps)
-    )
+    tasks = tuple(_task(by_id[trial.map_id], trial) for trial in expand_trials(dataset, maps))
     return BatchPlan(dataset, Path(directory), maps, tasks)
+
+
+def _task(spec: MapSpec, trial: Trial) -> FlightTask:
+    seed, start = obstacle_origin(spec, trial)
+    return FlightTask(trial, trial_scenario(spec, trial), log_name(trial), seed, start)
 
 
 def fingerprint(dataset_path: str | Path) -> dict:

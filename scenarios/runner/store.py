@@ -39,12 +39,18 @@ class FlightRow:
     path_length_m: float
     min_clearance_m: float
     log: str  # the MCAP path, relative to the batch directory
+    # The draw that reproduces the flown obstacles: the scenario seed and the vehicle start
+    # the obstacles were kept clear of ("x,y"); see `scenarios.datasets.obstacle_origin`.
+    obstacle_seed: int = -1  # -1: not recorded (a store written before these columns)
+    obstacle_start: str = ""
 
     def key(self) -> tuple[int, int, str, str]:
         return (self.map_id, self.trial, self.planner, self.gaze)
 
 
 COLUMNS = tuple(f.name for f in fields(FlightRow))
+_ADDED_COLUMNS = (("obstacle_seed", "INTEGER", "-1"), ("obstacle_start", "TEXT", "''"))
+_OPTIONAL = {name for name, _, _ in _ADDED_COLUMNS}
 
 
 class FlightStore:
@@ -64,9 +70,18 @@ class FlightStore:
             "CREATE TABLE IF NOT EXISTS flights ("
             "map_id INTEGER, trial INTEGER, planner TEXT, gaze TEXT, start TEXT, goal TEXT, "
             "max_speed REAL, outcome TEXT, time_s REAL, path_length_m REAL, "
-            "min_clearance_m REAL, log TEXT, PRIMARY KEY (map_id, trial, planner, gaze))"
+            "min_clearance_m REAL, log TEXT, obstacle_seed INTEGER, obstacle_start TEXT, "
+            "PRIMARY KEY (map_id, trial, planner, gaze))"
         )
         self._db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+        self._add_missing_columns()
+
+    def _add_missing_columns(self) -> None:
+        """A store written before the obstacle columns gets them, empty, on open."""
+        have = {row[1] for row in self._db.execute("PRAGMA table_info(flights)")}
+        for name, kind, default in _ADDED_COLUMNS:
+            if name not in have:
+                self._db.execute(f"ALTER TABLE flights ADD COLUMN {name} {kind} DEFAULT {default}")
 
     def close(self) -> None:
         self._db.close()
@@ -132,7 +147,9 @@ def read_csv(path: str | Path) -> list[FlightRow]:
     try:
         with path.open(newline="") as handle:
             reader = csv.DictReader(handle)
-            missing = [c for c in COLUMNS if c not in (reader.fieldnames or ())]
+            missing = [
+                c for c in COLUMNS if c not in (reader.fieldnames or ()) and c not in _OPTIONAL
+            ]
             if missing:
                 raise SwerveError(f"{path}: missing columns: {', '.join(missing)}")
             return [_parse_row(path, n, r) for n, r in enumerate(reader, start=2)]
@@ -155,6 +172,8 @@ def _parse_row(path: Path, line: int, raw: dict[str, str]) -> FlightRow:
             path_length_m=float(raw["path_length_m"]),
             min_clearance_m=float(raw["min_clearance_m"]),
             log=raw["log"],
+            obstacle_seed=int(raw.get("obstacle_seed") or -1),
+            obstacle_start=raw.get("obstacle_start") or "",
         )
     except (TypeError, ValueError) as exc:
         raise SwerveError(f"{path}: line {line}: bad value ({exc})") from None

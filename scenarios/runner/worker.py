@@ -55,6 +55,7 @@ def _row(
     return FlightRow(
         t.map_id, t.trial, t.planner, t.gaze, _fmt(t.start), _fmt(t.goal), t.max_speed,
         outcome, time_s, path_m, clearance_m, task.log,
+        task.obstacle_seed, _fmt(task.obstacle_start),
     )  # fmt: skip
 
 

@@ -7,6 +7,7 @@ batch of the same dataset must give the same rows, since lockstep flights are de
 from __future__ import annotations
 
 import csv
+import dataclasses
 import os
 import signal
 import sqlite3
@@ -15,10 +16,14 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from scenarios.analyze import analyze_file
+from scenarios.datasets import expand_maps, load_dataset
+from scenarios.flight_log import load_flight
 from scenarios.runner.store import COLUMNS
+from sitl.obstacles import generate_obstacles
 
 DATASET = """
 name: tiny
@@ -29,7 +34,7 @@ base:
 grid:
   obstacles.random.count: [8, 16]
 seeds: 1
-trials: {start_goal: grid3x3, max_speed: [4.0], per_map: 3}
+trials: {start_goal: grid3x3, max_speed: [4.0], per_map: 3, draw: per_trial}
 combinations:
   - {planner: local_primitives, gaze: fullrange}
 """
@@ -81,6 +86,24 @@ def test_a_batch_has_every_flight_with_its_log(reference):
         assert report.outcome == r["outcome"]
         assert float(r["path_length_m"]) == pytest.approx(report.path_length_m)
     assert (reference / "dataset.yaml").exists()
+
+
+def test_each_row_names_the_draw_of_the_obstacles_it_flew(reference):
+    """per_trial: the row's seed and start regenerate exactly the obstacles in its log."""
+    maps = {m.map_id: m for m in expand_maps(load_dataset(reference / "dataset.yaml"))}
+    for r in rows(reference):
+        assert r["obstacle_start"] == r["start"] and r["obstacle_seed"] == "3"
+        spec = maps[int(r["map_id"])]
+        start = tuple(float(v) for v in r["obstacle_start"].split(","))
+        drawn = dataclasses.replace(
+            spec.scenario,
+            seed=int(r["obstacle_seed"]),
+            vehicle=dataclasses.replace(spec.scenario.vehicle, start=start),
+        )
+        flown = load_flight(reference / r["log"]).scenario
+        expected = generate_obstacles(drawn)
+        np.testing.assert_array_equal(generate_obstacles(flown).positions, expected.positions)
+        assert np.hypot(*(expected.positions - np.array(start)).T).min() > 8.0
 
 
 def test_resume_after_sigkill_loses_and_repeats_nothing(dataset, reference, tmp_path):

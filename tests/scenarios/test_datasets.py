@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ from scenarios.datasets import (
     frozen_obstacles,
     grid3x3,
     load_dataset,
+    obstacle_origin,
     parse_dataset,
     selected_trials,
     trial_points,
@@ -183,3 +185,89 @@ def test_fullrange_trials_fly_a_360_degree_sensor():
     full, limited = (trial_scenario(spec, t) for t in expand_trials(dataset))
     assert (full.sensor.fov_deg, full.sensor.rays) == (360.0, 200)
     assert (limited.sensor.fov_deg, limited.sensor.rays) == (90.0, 50)
+
+
+# ---- trials.draw ---------------------------------------------------------------------------
+
+
+def _per_trial(**trials) -> dict:
+    data = _data()
+    data["trials"] = {**data["trials"], "draw": "per_trial", **trials}
+    return data
+
+
+def test_per_trial_draws_each_trials_obstacles_clear_of_its_start() -> None:
+    dataset = parse_dataset(_per_trial(per_map=None), "tiny.yaml")
+    spec = expand_maps(dataset)[1]
+    seen = {}
+    for trial in expand_trials(dataset, (spec,)):
+        state = generate_obstacles(trial_scenario(spec, trial))
+        assert np.hypot(*(state.positions - np.array(trial.start)).T).min() > 8.0
+        seen.setdefault(trial.start, state.positions)
+        np.testing.assert_array_equal(seen[trial.start], state.positions)  # one map per start
+    assert len(seen) == 9
+    assert len({positions.tobytes() for positions in seen.values()}) > 1
+
+
+def test_per_trial_maps_are_measured_as_drawn_from_the_reference_start() -> None:
+    dataset = parse_dataset(_per_trial(), "tiny.yaml")
+    for spec in expand_maps(dataset):
+        assert spec.draw == "per_trial"
+        assert spec.scenario.vehicle.start == (5.0, 5.0)
+        assert spec.scenario.obstacles.random.draw == "reference"
+        assert spec.scenario.seed == dataset.base.seed + spec.seed_index
+
+
+def test_the_recorded_seed_and_start_regenerate_the_flown_obstacles() -> None:
+    for draw in ("per_trial", "per_map"):
+        dataset = parse_dataset(_per_trial(draw=draw), "tiny.yaml")
+        spec = expand_maps(dataset)[2]
+        for trial in expand_trials(dataset, (spec,))[:4]:
+            flown = trial_scenario(spec, trial)
+            seed, start = obstacle_origin(spec, trial)
+            assert start == (trial.start if draw == "per_trial" else spec.scenario.vehicle.start)
+            vehicle = dataclasses.replace(spec.scenario.vehicle, start=start)
+            again = dataclasses.replace(spec.scenario, seed=seed, vehicle=vehicle)
+            np.testing.assert_array_equal(
+                generate_obstacles(again).positions, generate_obstacles(flown).positions
+            )
+
+
+def test_shipped_paper_datasets_use_the_reference_protocol() -> None:
+    names = [p.stem for p in SCENARIOS.glob("dataset[12]*.yaml")]
+    assert {"dataset1", "dataset1_small", "dataset2_speeds", "dataset2_sizes"} <= set(names)
+    for name in names:
+        assert load_dataset(SCENARIOS / f"{name}.yaml").trials.draw == "per_trial", name
+    assert load_dataset(SCENARIOS / "quick.yaml").trials.draw == "per_map"
+
+
+def test_dataset1_map_seeds_reproduce_the_reference_fixture() -> None:
+    """Map 0 of Dataset I (N 10, r 0.5, v 2) is the reference code's map_id 0."""
+    spec = expand_maps(load_dataset(SCENARIOS / "dataset1.yaml"))[0]
+    fixture = yaml.safe_load(
+        (
+            Path(__file__).resolve().parents[1] / "fixtures/refcode-maps/ref_N10_r05_v2.yaml"
+        ).read_text()
+    )
+    expected = [item["position"] for item in fixture["obstacles"]["items"]]
+    np.testing.assert_allclose(generate_obstacles(spec.scenario).positions, expected, atol=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("trials", "expected"),
+    [
+        ({"draw": "per_flight"}, "tiny.yaml: trials.draw: expected one of per_trial, per_map"),
+        ({"draw": 3}, "tiny.yaml: trials.draw: expected one of per_trial, per_map, got 3"),
+    ],
+)
+def test_an_unknown_draw_is_a_one_line_error_naming_the_key(trials, expected) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_dataset(_per_trial(**trials), "tiny.yaml")
+    assert str(info.value).startswith(expected) and "\n" not in str(info.value)
+
+
+def test_per_trial_needs_generated_obstacles() -> None:
+    data = _per_trial()
+    data["base"] = {}
+    with pytest.raises(ConfigError, match=r"trials\.draw: per_trial needs base\.obstacles\.random"):
+        parse_dataset(data, "tiny.yaml")
