@@ -1,0 +1,100 @@
+"""The message types swerve speaks on Zenoh and records in MCAP, as ROS 2 interfaces.
+
+Standard ROS 2 types (builtin_interfaces, std_msgs, geometry_msgs, sensor_msgs, nav_msgs,
+visualization_msgs) come from rosbags' Jazzy type store; PX4's uORB messages (`px4_msgs`) and
+swerve's own (`swerve_msgs`) from the `.msg` files shipped in `bridge/schemas/msg/`. rosbags
+does the CDR (little-endian XCDR1 with its 4-byte encapsulation header) and the RIHS01 type
+hashes, which must equal those of the same definitions built by a ROS 2 workspace: a peer
+with a different hash is a different type to rmw_zenoh.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.store import Typestore
+
+from bridge.errors import SwerveError
+
+MSG_DIR = Path(__file__).resolve().parent.parent / "schemas" / "msg"
+PACKAGES = ("px4_msgs", "swerve_msgs")
+
+
+class CdrDecodeError(ValueError):
+    """A payload that is not a valid CDR sample of the expected type."""
+
+
+def msg_files(root: Path = MSG_DIR) -> dict[str, Path]:
+    """`pkg/msg/Name` -> its `.msg` file, for every package under `root`."""
+    files: dict[str, Path] = {}
+    for package in PACKAGES:
+        for path in sorted((root / package / "msg").glob("*.msg")):
+            files[f"{package}/msg/{path.stem}"] = path
+    return files
+
+
+def register_msg_dir(store: Typestore, root: Path) -> None:
+    """Add every `<pkg>/msg/<Name>.msg` under `root` to `store`."""
+    types: dict[str, Any] = {}
+    for name, path in msg_files(root).items():
+        types.update(get_types_from_msg(path.read_text(), name))
+    store.register(types)
+
+
+@cache
+def typestore() -> Typestore:
+    """Jazzy's standard types plus px4_msgs and swerve_msgs (built once per process)."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    register_msg_dir(store, MSG_DIR)
+    return store
+
+
+def msg_class(name: str) -> Any:
+    """The rosbags dataclass of `pkg/msg/Name` (construct with keyword fields)."""
+    try:
+        return typestore().types[name]
+    except KeyError:
+        raise SwerveError(f"ros2: type: unknown message type {name!r}") from None
+
+
+@cache
+def type_hash(name: str) -> str:
+    """The RIHS01 hash of a type, as rmw_zenoh puts it in keys (`RIHS01_<64 hex>`)."""
+    return typestore().hash_rihs01(name)
+
+
+def dds_type_name(name: str) -> str:
+    """`px4_msgs/msg/VehicleOdometry` -> `px4_msgs::msg::dds_::VehicleOdometry_`."""
+    package, kind, short = name.split("/")
+    return f"{package}::{kind}::dds_::{short}_"
+
+
+def ros_type_name(dds_name: str) -> str:
+    """The inverse of `dds_type_name`."""
+    parts = dds_name.split("::")
+    if len(parts) != 4 or parts[2] != "dds_" or not parts[3].endswith("_"):
+        raise SwerveError(f"ros2: type: not a DDS type name, got {dds_name!r}")
+    return f"{parts[0]}/{parts[1]}/{parts[3][:-1]}"
+
+
+def message_definition(name: str) -> str:
+    """The type's `ros2msg` definition with its dependencies, as MCAP and rosbag2 store it."""
+    return typestore().generate_msgdef(name, ros_version=2)[0]
+
+
+def encode(message: Any, name: str) -> bytes:
+    """CDR bytes (with encapsulation header) of a message of type `name`."""
+    return bytes(typestore().serialize_cdr(message, name))
+
+
+def decode(payload: bytes, name: str) -> Any:
+    """A message of type `name` from CDR bytes; anything malformed is a CdrDecodeError."""
+    if len(payload) < 4 or payload[0] != 0 or payload[1] not in (0, 1):
+        raise CdrDecodeError(f"{name}: not a CDR encapsulation header ({payload[:4].hex()})")
+    try:
+        return typestore().deserialize_cdr(payload, name)
+    except Exception as exc:  # rosbags raises struct/index/value errors on short input
+        raise CdrDecodeError(f"{name}: {type(exc).__name__}: {exc}") from exc

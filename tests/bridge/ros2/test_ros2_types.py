@@ -1,0 +1,89 @@
+"""swerve's own .msg files against PX4's: same RIHS01 hashes; CDR through rosbags."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from bridge.errors import SwerveError
+from bridge.ros2 import types
+from bridge.ros2.topics import TOPICS
+
+PX4_REFERENCE = Path("/work/shared/reference/px4-msgs")
+if not PX4_REFERENCE.is_dir():  # the reference checkout beside the repository
+    PX4_REFERENCE = Path(__file__).resolve().parents[4] / "shared" / "reference" / "px4-msgs"
+PX4_TYPES = [name for name in types.msg_files() if name.startswith("px4_msgs/")]
+
+
+@pytest.mark.skipif(not PX4_REFERENCE.is_dir(), reason="PX4 reference messages not present")
+@pytest.mark.parametrize("name", PX4_TYPES)
+def test_each_px4_message_hashes_as_px4s_own_definition(name: str) -> None:
+    reference = get_typestore(Stores.ROS2_JAZZY)
+    short = name.rsplit("/", 1)[1]
+    text = (PX4_REFERENCE / f"{short}.msg").read_text()
+    reference.register(get_types_from_msg(text, name))
+    assert types.type_hash(name) == reference.hash_rihs01(name)
+    assert types.type_hash(name).startswith("RIHS01_") and len(types.type_hash(name)) == 71
+
+
+def test_every_px4_type_the_topic_table_names_is_shipped() -> None:
+    px4 = {t.type for t in TOPICS if t.type.startswith("px4_msgs/")}
+    assert px4 <= set(PX4_TYPES)
+    assert len(PX4_TYPES) == 10
+
+
+def test_standard_types_are_jazzys() -> None:
+    # sensor_msgs/msg/LaserScan as ROS 2 Jazzy announces it
+    assert types.type_hash("sensor_msgs/msg/LaserScan") == (
+        "RIHS01_64c191398013af96509d518dac71d5164f9382553fce5c1f8cca5be7924bd828"
+    )
+
+
+def test_dds_names_both_ways() -> None:
+    dds = types.dds_type_name("px4_msgs/msg/VehicleOdometry")
+    assert dds == "px4_msgs::msg::dds_::VehicleOdometry_"
+    assert types.ros_type_name(dds) == "px4_msgs/msg/VehicleOdometry"
+    with pytest.raises(SwerveError, match="not a DDS type name"):
+        types.ros_type_name("px4_msgs/msg/VehicleOdometry")
+
+
+def test_cdr_round_trip_keeps_nan_and_header() -> None:
+    cls = types.msg_class("px4_msgs/msg/TrajectorySetpoint")
+    nan3 = [math.nan] * 3
+    import numpy as np
+
+    sp = cls(
+        timestamp=1_500_000,
+        position=np.array([1.0, 2.0, -3.0], np.float32),
+        velocity=np.array(nan3, np.float32),
+        acceleration=np.array(nan3, np.float32),
+        jerk=np.array(nan3, np.float32),
+        yaw=0.5,
+        yawspeed=math.nan,
+    )
+    raw = types.encode(sp, "px4_msgs/msg/TrajectorySetpoint")
+    assert raw[:4] == b"\x00\x01\x00\x00"  # CDR little-endian, XCDR1
+    assert len(raw) == 4 + 8 + 4 * 12 + 8
+    back = types.decode(raw, "px4_msgs/msg/TrajectorySetpoint")
+    assert back.timestamp == 1_500_000 and list(back.position) == [1.0, 2.0, -3.0]
+    assert math.isnan(back.velocity[0]) and math.isnan(back.yawspeed)
+
+
+@pytest.mark.parametrize("cut", [0, 3, 4, 11, 30])
+def test_truncated_cdr_is_a_decode_error(cut: int) -> None:
+    cls = types.msg_class("px4_msgs/msg/VehicleCommand")
+    raw = types.encode(
+        cls(0, 1.0, 0, 0, 0, 0, 0, 0, 400, 1, 1, 255, 190, 0, True),
+        "px4_msgs/msg/VehicleCommand",
+    )
+    with pytest.raises(types.CdrDecodeError):
+        types.decode(raw[:cut], "px4_msgs/msg/VehicleCommand")
+
+
+def test_message_definition_is_ros2msg_with_dependencies() -> None:
+    text = types.message_definition("swerve_msgs/msg/Detections")
+    assert "swerve_msgs/Detection[] items" in text
+    assert "MSG: builtin_interfaces/Time" in text and "MSG: swerve_msgs/Detection" in text
