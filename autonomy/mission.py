@@ -20,9 +20,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import yaml
-
 from autonomy.node import FlightResult
+from bridge.config import decode_json, encode_json
 from bridge.errors import SwerveError
 from bridge.scenario import Scenario, parse_scenario, scenario_to_dict
 from bridge.zenoh import vehicle_key
@@ -58,7 +57,7 @@ class Mission:
     id: str = field(default_factory=lambda: uuid.uuid4().hex)
 
     def to_json(self) -> bytes:
-        return json.dumps(
+        return encode_json(
             {
                 "id": self.id,
                 "scenario": scenario_to_dict(self.scenario),
@@ -67,14 +66,11 @@ class Mission:
                 "goal": list(self.goal) if self.goal else None,
                 "record": self.record,
             }
-        ).encode()
+        )
 
     @classmethod
     def from_json(cls, payload: bytes) -> Mission:
-        try:
-            data = yaml.safe_load(payload.decode()) if payload else None
-        except (yaml.YAMLError, UnicodeDecodeError):
-            raise SwerveError("autonomy/mission: payload is not JSON") from None
+        data = decode_json(payload, "autonomy/mission")
         if not isinstance(data, dict) or "scenario" not in data:
             raise SwerveError("autonomy/mission: expected {scenario, planner, gaze, record}")
         scenario = parse_scenario(data["scenario"], "autonomy/mission: scenario")

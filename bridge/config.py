@@ -8,7 +8,11 @@ line, and unknown keys are errors, so a typo never silently falls back to a defa
 
 from __future__ import annotations
 
+import codecs
 import dataclasses
+import json
+import math
+import reprlib
 import types
 import typing
 from pathlib import Path
@@ -16,38 +20,73 @@ from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_
 
 import yaml
 
+from bridge import strict_yaml
 from bridge.errors import SwerveError
 
 T = TypeVar("T")
+
+MAX_NAME_CHARS = 200
+MAX_FILE_BYTES = 256 * 1024  # a configuration file; the shipped ones are a few hundred bytes
+MAX_PAYLOAD_BYTES = 1024 * 1024  # a JSON message carrying a configuration
+_SHORT = reprlib.Repr()
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxlevel = 60, 60, 6, 4, 3
 
 
 class ConfigError(SwerveError):
     """A bad value in a configuration file; the message is the whole story."""
 
 
-def bounded(default: Any, *, ge: float | None = None, gt: float | None = None, **kw: Any) -> Any:
-    """A dataclass field with numeric bounds checked by `build`."""
-    meta = {"ge": ge, "gt": gt}
+def bounded(
+    default: Any,
+    *,
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    max_items: int | None = None,
+    **kw: Any,
+) -> Any:
+    """A dataclass field with numeric bounds (or, for a tuple, a length bound) for `build`."""
+    meta = {"ge": ge, "gt": gt, "le": le, "lt": lt, "max_items": max_items}
     if isinstance(default, (list, dict, set)):
         raise TypeError("use an immutable default")
     return dataclasses.field(default=default, metadata=meta, **kw)
 
 
+def short(value: Any) -> str:
+    """`repr` cut to a few dozen characters, safe on huge or self-referencing data."""
+    return _SHORT.repr(value)
+
+
 def _describe_bounds(meta: typing.Mapping[str, Any]) -> str:
-    if meta.get("gt") is not None:
-        return f" > {meta['gt']:g}"
-    if meta.get("ge") is not None:
-        return f" >= {meta['ge']:g}"
-    return ""
+    """` > 0`, ` <= 360` or ` in (0, 360]`: the bounds as the message states them."""
+    low = next(((k, meta[k]) for k in ("gt", "ge") if meta.get(k) is not None), None)
+    high = next(((k, meta[k]) for k in ("lt", "le") if meta.get(k) is not None), None)
+    if low and high:
+        left, right = "(" if low[0] == "gt" else "[", ")" if high[0] == "lt" else "]"
+        return f" in {left}{low[1]:g}, {high[1]:g}{right}"
+    signs = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
+    return (
+        "".join(f" {signs[k]} {v:g}" for k, v in filter(None, (low, high))) if (low or high) else ""
+    )
 
 
 def _fail(source: str, path: str, expected: str, value: Any) -> typing.NoReturn:
-    raise ConfigError(f"{source}: {path}: expected {expected}, got {value!r}")
+    raise ConfigError(f"{source}: {path}: expected {expected}, got {short(value)}")
 
 
 def _check_bounds(value: float, meta: typing.Mapping[str, Any]) -> bool:
-    ge, gt = meta.get("ge"), meta.get("gt")
-    return not ((ge is not None and value < ge) or (gt is not None and value <= gt))
+    ge, gt, le, lt = (meta.get(k) for k in ("ge", "gt", "le", "lt"))
+    return not (
+        (ge is not None and value < ge)
+        or (gt is not None and value <= gt)
+        or (le is not None and value > le)
+        or (lt is not None and value >= lt)
+    )
+
+
+def _is_finite_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _convert(hint: Any, value: Any, path: str, source: str, meta: typing.Mapping) -> Any:
@@ -71,26 +110,27 @@ def _convert(hint: Any, value: Any, path: str, source: str, meta: typing.Mapping
             _fail(source, path, "an integer" + _describe_bounds(meta), value)
         return value
     if hint is float:
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not ok or value != value or not _check_bounds(float(value), meta):
-            _fail(source, path, "a number" + _describe_bounds(meta), value)
+        if not _is_finite_number(value) or not _check_bounds(float(value), meta):
+            _fail(source, path, "a finite number" + _describe_bounds(meta), value)
         return float(value)
     if hint is str:
-        if not isinstance(value, str) or not value:
-            _fail(source, path, "a non-empty string", value)
+        ok = isinstance(value, str) and 0 < len(value) <= MAX_NAME_CHARS and value.isprintable()
+        if not ok:
+            _fail(source, path, f"a printable string of 1-{MAX_NAME_CHARS} characters", value)
         return value
     if origin is tuple:
         args = get_args(hint)
         if not isinstance(value, (list, tuple)):
             _fail(source, path, "a list", value)
+        limit = meta.get("max_items")
+        if limit is not None and len(value) > limit:
+            _fail(source, path, f"a list of at most {limit} items", f"{len(value)} items")
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(
                 _convert(args[0], v, f"{path}[{i}]", source, meta) for i, v in enumerate(value)
             )
-        if len(value) != len(args) or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
-        ):
-            _fail(source, path, f"a list of {len(args)} numbers", value)
+        if len(value) != len(args) or not all(_is_finite_number(v) for v in value):
+            _fail(source, path, f"a list of {len(args)} finite numbers", value)
         return tuple(float(v) for v in value)
     if dataclasses.is_dataclass(hint):
         return build(hint, value, source, path)
@@ -109,9 +149,8 @@ def build(cls: type[T], data: Any, source: str, path: str = "") -> T:
     for key in data:
         if key not in fields:
             known = ", ".join(fields)
-            raise ConfigError(
-                f"{source}: {_join(path, str(key))}: unknown key (known keys: {known})"
-            )
+            name = key if isinstance(key, str) and len(key) <= 60 else short(key)
+            raise ConfigError(f"{source}: {_join(path, name)}: unknown key (known keys: {known})")
     values = {}
     for name, f in fields.items():
         if name in data:
@@ -120,23 +159,86 @@ def build(cls: type[T], data: Any, source: str, path: str = "") -> T:
             raise ConfigError(f"{source}: {_join(path, name)}: required key is missing")
     try:
         return cls(**values)
-    except ValueError as exc:  # cross-field checks in __post_init__
-        prefix = f"{source}: {path}: " if path else f"{source}: "
-        raise ConfigError(f"{prefix}{exc}") from None
+    except ValueError as exc:  # cross-field checks in __post_init__, "key: what, got value"
+        raise ConfigError(f"{source}: {_join(path, str(exc))}") from None
+
+
+def read_text(path: Path, what: str) -> str:
+    """A configuration file's text: UTF-8 (a BOM is fine), at most `MAX_FILE_BYTES`."""
+    try:
+        with path.open("rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read {what} file: {exc.strerror}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ConfigError(f"{path}: {what} file is larger than {MAX_FILE_BYTES} bytes")
+    if data.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+        raise ConfigError(f"{path}: {what} file is UTF-16 text; save it as UTF-8")
+    if b"\0" in data:
+        at = data.index(b"\0")
+        raise ConfigError(f"{path}: {what} file is binary, not YAML text (a NUL byte at {at})")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{path}: {what} file is not UTF-8 text (byte 0x{data[exc.start]:02x} at {exc.start})"
+        ) from None
 
 
 def read_yaml(path: Path, what: str) -> Any:
-    """The data of a YAML file; unreadable or malformed files are one-line errors."""
+    """The data of a YAML file; unreadable, malformed or ambiguous files are one-line errors.
+
+    Duplicate keys, nesting past `strict_yaml.MAX_DEPTH` and alias bombs are refused."""
+    text = read_text(path, what)
     try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read {what} file: {exc.strerror}") from None
-    try:
-        return yaml.safe_load(text)
+        return strict_yaml.load(text)
+    except strict_yaml.YamlInputError as exc:
+        raise ConfigError(f"{path}: {exc} (line {exc.line})") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark else ""
-        raise ConfigError(f"{path}: not valid YAML{where}") from None
+        problem = getattr(exc, "problem", None)
+        reason = f": {problem}" if problem else ""
+        raise ConfigError(f"{path}: not valid YAML{where}{reason}") from None
+
+
+def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict:
+    out: dict = {}
+    for key, value in pairs:
+        if key in out:
+            raise _JsonInputError(f"{key}: duplicate key")
+        out[key] = value
+    return out
+
+
+class _JsonInputError(ValueError):
+    pass
+
+
+def _no_constant(name: str) -> typing.NoReturn:
+    raise _JsonInputError(f"{name} is not a JSON number")
+
+
+def decode_json(payload: bytes, source: str) -> Any:
+    """Data from a JSON message, strictly: no NaN/Infinity, no duplicate keys, bounded size.
+
+    The one codec for configuration crossing a process boundary (`encode_json` writes it)."""
+    if len(payload) > MAX_PAYLOAD_BYTES:
+        raise ConfigError(f"{source}: payload of {len(payload)} bytes, at most {MAX_PAYLOAD_BYTES}")
+    try:
+        return json.loads(
+            payload, object_pairs_hook=_no_duplicate_keys, parse_constant=_no_constant
+        )
+    except _JsonInputError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    except (ValueError, RecursionError) as exc:  # UnicodeDecodeError is a ValueError
+        reason = str(exc).split(":")[0]
+        raise ConfigError(f"{source}: not JSON ({reason}), got {short(payload)}") from None
+
+
+def encode_json(data: Any) -> bytes:
+    """Plain data (from `to_plain`) as the JSON that `decode_json` reads back equal."""
+    return json.dumps(data, allow_nan=False, separators=(",", ":")).encode()
 
 
 def to_plain(obj: Any) -> Any:

@@ -33,6 +33,9 @@ import numpy as np
 
 from bridge.config import ConfigError, build, read_yaml, to_plain
 from bridge.scenario import (
+    MAX_RAYS,
+    MAX_SEED,
+    MAX_VEHICLE_SPEED,
     AutonomyConfig,
     ObstacleItem,
     Scenario,
@@ -53,6 +56,13 @@ PER_TRIAL = "per_trial"
 PER_MAP = "per_map"
 DRAWS = (PER_TRIAL, PER_MAP)
 REFERENCE_METRIC_START: Vec2 = (5.0, 5.0)  # the reference code's default MAV start, m
+# Upper bounds (README, "Dataset files"), checked before anything is expanded.
+MAX_SEEDS = 10_000
+MAX_GRID_VALUES = 1_000  # listed values per grid key
+MAX_MAPS = 10_000
+MAX_FLIGHTS = 1_000_000  # maps x kept trials x combinations; Dataset I is 349,920
+MAX_TRIAL_POINTS = 1_000  # start_goal pairs, and max_speed values
+GRID3X3_PAIRS = 72
 
 
 @dataclass(frozen=True)
@@ -151,6 +161,8 @@ def dataset_fingerprint(dataset: Dataset) -> dict:
 def load_dataset(path: str | Path) -> Dataset:
     path = Path(path)
     data = read_yaml(path, "dataset")
+    if data is None:
+        raise ConfigError(f"{path}: empty dataset file: a dataset needs at least a base or grid")
     return parse_dataset(data, str(path), default_name=path.stem)
 
 
@@ -168,11 +180,39 @@ def parse_dataset(data: Any, source: str, default_name: str = "dataset") -> Data
     base = parse_scenario(base_data, f"{source}: base")
     grid = _parse_grid(source, data.get("grid") or {}, base)
     seeds = data.get("seeds", 1)
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        _fail(source, "seeds", "expected an integer >= 1", seeds)
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= MAX_SEEDS:
+        _fail(source, "seeds", f"expected an integer in [1, {MAX_SEEDS}]", seeds)
     trials = _parse_trials(source, data.get("trials") or {}, base)
     combinations = _parse_combinations(source, data.get("combinations"), base)
-    return Dataset(name, source, base, grid, seeds, trials, combinations)
+    dataset = Dataset(name, source, base, grid, seeds, trials, combinations)
+    _check_size(dataset)
+    return dataset
+
+
+def _check_size(dataset: Dataset) -> None:
+    """Refuse a dataset too big to plan, from counts alone (before expanding anything)."""
+    source = dataset.source
+    if dataset.map_count > MAX_MAPS:
+        _fail(
+            source,
+            "seeds",
+            f"{dataset.settings} settings x {dataset.seeds} seeds is {dataset.map_count:,} "
+            f"maps, at most {MAX_MAPS:,}",
+            dataset.seeds,
+        )
+    t = dataset.trials
+    per_map = (len(t.start_goal) if t.start_goal else GRID3X3_PAIRS) * len(t.max_speed)
+    if t.per_map is not None:
+        per_map = min(per_map, t.per_map)
+    flights = dataset.map_count * per_map * len(dataset.combinations)
+    if flights > MAX_FLIGHTS:
+        _fail(
+            source,
+            "trials",
+            f"{dataset.map_count:,} maps x {per_map:,} trials x {len(dataset.combinations)} "
+            f"combinations is {flights:,} flights, at most {MAX_FLIGHTS:,}",
+            t.per_map,
+        )
 
 
 def _fail(source: str, key: str, what: str, value: Any) -> NoReturn:
@@ -205,6 +245,8 @@ def _parse_grid(source: str, grid: Any, base: Scenario) -> tuple[GridAxis, ...]:
                 _fail(source, f"{where}.uniform", "expected [low, high] with low < high", bounds)
             values: tuple[Any, ...] | Uniform = Uniform(float(bounds[0]), float(bounds[1]))
             samples = [float(bounds[0]), float(bounds[1])]
+        elif isinstance(raw, list) and len(raw) > MAX_GRID_VALUES:
+            _fail(source, where, f"expected at most {MAX_GRID_VALUES} values", f"{len(raw)} values")
         elif isinstance(raw, list) and raw:
             values = tuple(raw)
             samples = list(raw)
@@ -223,6 +265,8 @@ def _parse_trials(source: str, data: Any, base: Scenario) -> TrialsConfig:
     raw_pairs = data.get("start_goal", GRID3X3)
     if raw_pairs == GRID3X3:
         pairs = None
+    elif isinstance(raw_pairs, list) and len(raw_pairs) > MAX_TRIAL_POINTS:
+        _fail(source, "trials.start_goal", f"expected at most {MAX_TRIAL_POINTS} pairs", raw_pairs)
     elif isinstance(raw_pairs, list) and raw_pairs:
         pairs = tuple(
             build(StartGoal, item, source, f"trials.start_goal[{i}]")
@@ -243,18 +287,23 @@ def _parse_trials(source: str, data: Any, base: Scenario) -> TrialsConfig:
     speeds = data.get("max_speed", [base.vehicle.max_speed])
     if (
         not isinstance(speeds, list)
-        or not speeds
-        or not all(_is_number(s) and s > 0 for s in speeds)
+        or not 0 < len(speeds) <= MAX_TRIAL_POINTS
+        or not all(_is_number(s) and 0 < s <= MAX_VEHICLE_SPEED for s in speeds)
     ):
-        _fail(source, "trials.max_speed", "expected a non-empty list of speeds > 0", speeds)
+        _fail(
+            source,
+            "trials.max_speed",
+            f"expected a list of 1-{MAX_TRIAL_POINTS} speeds in (0, {MAX_VEHICLE_SPEED:g}]",
+            speeds,
+        )
     per_map = data.get("per_map")
     if per_map is not None and (
         isinstance(per_map, bool) or not isinstance(per_map, int) or per_map < 1
     ):
         _fail(source, "trials.per_map", "expected an integer >= 1", per_map)
     seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        _fail(source, "trials.seed", "expected an integer >= 0", seed)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        _fail(source, "trials.seed", f"expected an integer in [0, {MAX_SEED}]", seed)
     draw = data.get("draw", PER_MAP)
     if draw not in DRAWS:
         _fail(source, "trials.draw", f"expected one of {', '.join(DRAWS)}", draw)
@@ -383,18 +432,22 @@ def trial_scenario(spec: MapSpec, trial: Trial) -> Scenario:
     """The scenario one flight runs: its obstacles, the trial's start, goal, speed and
     planner combination. `per_map`: the map's obstacles, generated once (cached);
     `per_trial`: drawn clear of the trial's start (cached per start)."""
-    drawn = spec.scenario
-    if spec.draw == PER_TRIAL:
-        vehicle = dataclasses.replace(drawn.vehicle, start=obstacle_origin(spec, trial)[1])
-        drawn = dataclasses.replace(drawn, vehicle=vehicle)
-    scenario = _frozen_map(drawn)
-    vehicle = dataclasses.replace(
-        scenario.vehicle, start=trial.start, goal=trial.goal, max_speed=trial.max_speed
-    )
-    autonomy = AutonomyConfig(planner=trial.planner, gaze=trial.gaze)  # type: ignore[arg-type]
-    return dataclasses.replace(
-        scenario, vehicle=vehicle, autonomy=autonomy, sensor=_sensor_for(trial.gaze, scenario)
-    )
+    try:
+        drawn = spec.scenario
+        if spec.draw == PER_TRIAL:
+            vehicle = dataclasses.replace(drawn.vehicle, start=obstacle_origin(spec, trial)[1])
+            drawn = dataclasses.replace(drawn, vehicle=vehicle)
+        scenario = _frozen_map(drawn)
+        vehicle = dataclasses.replace(
+            scenario.vehicle, start=trial.start, goal=trial.goal, max_speed=trial.max_speed
+        )
+        autonomy = AutonomyConfig(planner=trial.planner, gaze=trial.gaze)  # type: ignore[arg-type]
+        sensor = _sensor_for(trial.gaze, scenario)
+        return dataclasses.replace(scenario, vehicle=vehicle, autonomy=autonomy, sensor=sensor)
+    except ValueError as exc:  # the trial's start or goal cannot be flown on this map
+        raise ConfigError(
+            f"{spec.scenario.name}: map {spec.map_id} trial {trial.trial}: {exc}"
+        ) from None
 
 
 def _sensor_for(gaze: str, scenario: Scenario) -> SensorConfig:
@@ -403,5 +456,5 @@ def _sensor_for(gaze: str, scenario: Scenario) -> SensorConfig:
     sensor = scenario.sensor
     if gaze != "fullrange" or sensor.fov_deg >= 360.0:
         return sensor
-    rays = max(sensor.rays, round(sensor.rays * 360.0 / sensor.fov_deg))
+    rays = min(max(sensor.rays, round(sensor.rays * 360.0 / sensor.fov_deg)), MAX_RAYS)
     return dataclasses.replace(sensor, fov_deg=360.0, rays=rays)

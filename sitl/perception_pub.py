@@ -24,10 +24,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import yaml
 
 from bridge.errors import SwerveError
-from bridge.scenario import Scenario, parse_scenario
+from bridge.scenario import Scenario, scenario_from_json, scenario_to_json
 from bridge.schemas.perception import Detections, Scan
 from bridge.schemas.registry import DETECTIONS, SCAN, TRUTH
 from bridge.schemas.truth import CollisionEvent, SimTruth, VehicleTruth
@@ -263,24 +262,14 @@ class PerceptionPublisher:
 
 
 def parse_reset_payload(payload: bytes) -> Scenario:
-    """A scenario from a reset query (YAML or JSON mapping); one-line errors."""
-    try:
-        data = yaml.safe_load(payload.decode()) if payload else None
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise SwerveError(f"sim/reset: payload: not YAML or JSON, got {exc!s:.80}") from None
-    if not isinstance(data, dict):
-        raise SwerveError(f"sim/reset: payload: expected a scenario mapping, got {data!r:.60}")
-    return parse_scenario(data, "sim/reset")
+    """A scenario from a reset query (JSON, as `request_reset` sends it); one-line errors."""
+    return scenario_from_json(payload, "sim/reset")
 
 
 def request_reset(session: Any, vehicle: str, scenario: Scenario, timeout: float = 5.0) -> None:
     """Ask a running SITL to reset to `scenario` (the batch runner's per-trial reset)."""
-    import json
-
-    from bridge.scenario import scenario_to_dict
-
     key = vehicle_key(vehicle, RESET_KEY)
-    payload = json.dumps(scenario_to_dict(scenario)).encode()
+    payload = scenario_to_json(scenario)
     for reply in session.get(key, payload=payload, timeout=timeout):
         if reply.ok is not None:
             return

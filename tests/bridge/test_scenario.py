@@ -68,17 +68,17 @@ def test_overrides_set_dotted_keys_without_touching_the_input():
     [
         (
             {"obstacles": {"random": {"count": "ten"}}},
-            "crossing.yaml: obstacles.random.count: expected an integer >= 0, got 'ten'",
+            "crossing.yaml: obstacles.random.count: expected an integer in [0, 200], got 'ten'",
         ),
         (
             {"obstacles": {"random": {"count": -1}}},
-            "crossing.yaml: obstacles.random.count: expected an integer >= 0, got -1",
+            "crossing.yaml: obstacles.random.count: expected an integer in [0, 200], got -1",
         ),
         ({"map": {"sise": [1, 2]}}, "crossing.yaml: map.sise: unknown key"),
         ({"colour": "red"}, "crossing.yaml: colour: unknown key"),
         (
             {"vehicle": {"start": [1.0]}},
-            "crossing.yaml: vehicle.start: expected a list of 2 numbers, got [1.0]",
+            "crossing.yaml: vehicle.start: expected a list of 2 finite numbers, got [1.0]",
         ),
         (
             {"obstacles": {"motion": "brownian"}},
@@ -90,13 +90,25 @@ def test_overrides_set_dotted_keys_without_touching_the_input():
             "crossing.yaml: autonomy.planner: expected one of global_primitives",
         ),
         ({"map": {"walls": "yes"}}, "crossing.yaml: map.walls: expected true or false, got 'yes'"),
-        ({"sensor": {"range": 0}}, "crossing.yaml: sensor.range: expected a number > 0, got 0"),
-        ({"sensor": {"fov_deg": 400.0}}, "crossing.yaml: sensor: sensor.fov_deg must be at most"),
-        ({"run": {"dt": float("nan")}}, "crossing.yaml: run.dt: expected a number > 0, got nan"),
-        ({"name": ""}, "crossing.yaml: name: expected a non-empty string, got ''"),
+        (
+            {"sensor": {"range": 0}},
+            "crossing.yaml: sensor.range: expected a finite number in (0, 1000], got 0",
+        ),
+        (
+            {"sensor": {"fov_deg": 400.0}},
+            "crossing.yaml: sensor.fov_deg: expected a finite number in (0, 360], got 400.0",
+        ),
+        (
+            {"run": {"dt": float("nan")}},
+            "crossing.yaml: run.dt: expected a finite number in [0.004, 1], got nan",
+        ),
+        (
+            {"name": ""},
+            "crossing.yaml: name: expected a printable string of 1-200 characters, got ''",
+        ),
         (
             {"map": {"static": [{"min": [3, 3], "max": [1, 1]}]}},
-            "crossing.yaml: map.static[0]: static block min",
+            "crossing.yaml: map.static[0].max: expected above min [3.0, 3.0], got [1.0, 1.0]",
         ),
         (
             {"obstacles": {"items": [{"velocity": [1, 0]}]}},

@@ -126,7 +126,7 @@ def test_trial_scenario_keeps_the_map_obstacles_whatever_the_start() -> None:
             {"grid": {"obstacles.random.speed": {"uniform": [6, 2]}}},
             "bad.yaml: grid.obstacles.random.speed.uniform: expected [low, high]",
         ),
-        ({"seeds": 0}, "bad.yaml: seeds: expected an integer >= 1, got 0"),
+        ({"seeds": 0}, "bad.yaml: seeds: expected an integer in [1, 10000], got 0"),
         ({"trials": {"per_map": "all"}}, "bad.yaml: trials.per_map"),
         ({"trials": {"start_goal": "grid4x4"}}, "bad.yaml: trials.start_goal"),
         ({"trials": {"speed": [2.0]}}, "bad.yaml: trials.speed: unknown key"),

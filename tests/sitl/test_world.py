@@ -48,15 +48,16 @@ def test_generator_is_reproducible_and_follows_dataset1_rules():
 
 
 def test_impossible_placement_is_a_clear_error():
-    s = parse_scenario(
-        {
-            "map": {"size": [10.0, 10.0]},
-            "vehicle": {"start": [5, 5], "goal": [6, 6]},
-            "obstacles": {"random": {"count": 50, "radius": 1.5}},
-        }
-    )
-    with pytest.raises(ConfigError, match="cannot place 50 non-overlapping obstacles"):
-        generate_obstacles(s)
+    crowded = {
+        "map": {"size": [10.0, 10.0]},
+        "vehicle": {"start": [5, 5], "goal": [6, 6]},
+        "obstacles": {"random": {"count": 50, "radius": 1.5}},
+    }
+    with pytest.raises(ConfigError, match="obstacles: 454 m.2 of obstacles on a 10 x 10 m map"):
+        parse_scenario(crowded)  # refused before any placement is tried
+    crowded["obstacles"]["random"] = {"count": 5, "radius": 0.5, "clearance": 20.0}
+    with pytest.raises(ConfigError, match="cannot place 5 non-overlapping obstacles"):
+        generate_obstacles(parse_scenario(crowded))
 
 
 @settings(max_examples=60, deadline=None)
