@@ -153,8 +153,8 @@ def test_the_same_seed_gives_the_same_obstacles_and_another_seed_others() -> Non
 
 
 def test_an_impossible_map_is_a_one_line_error() -> None:
-    with pytest.raises(ConfigError, match="cannot place 400 non-overlapping obstacles"):
-        generate_obstacles(reference_scenario(400, 1.5, 4.0))
+    with pytest.raises(ConfigError, match="cannot place 20 non-overlapping obstacles"):
+        generate_obstacles(reference_scenario(20, 1.5, 4.0, clearance=80.0))
 
 
 def test_an_unknown_draw_is_a_one_line_error_naming_the_key() -> None:

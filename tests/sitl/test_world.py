@@ -53,7 +53,7 @@ def test_impossible_placement_is_a_clear_error():
         "vehicle": {"start": [5, 5], "goal": [6, 6]},
         "obstacles": {"random": {"count": 50, "radius": 1.5}},
     }
-    with pytest.raises(ConfigError, match="obstacles: 454 m.2 of obstacles on a 10 x 10 m map"):
+    with pytest.raises(ConfigError, match=r"obstacles: 454 m\^2 of obstacles on a 10 x 10 m map"):
         parse_scenario(crowded)  # refused before any placement is tried
     crowded["obstacles"]["random"] = {"count": 5, "radius": 0.5, "clearance": 20.0}
     with pytest.raises(ConfigError, match="cannot place 5 non-overlapping obstacles"):
