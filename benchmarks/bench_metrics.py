@@ -1,6 +1,7 @@
 """Difficulty metrics: survivability of one Dataset I map (targets: < 2 ms sparse, 64
-samples; < 10 ms dense, 256 samples; one core), and every metric on all 540 Dataset I maps
-(target: under one minute), with the time of each metric per map.
+samples; < 10 ms dense, 256 samples; one core), under the default and the reference
+definitions in the same run, and every metric on all 540 Dataset I maps (target: under one
+minute), with the time of each metric per map.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import numpy as np
 from benchmarks.timing import summary_ms
 from scenarios.datasets import expand_maps, load_dataset
 from scenarios.evaluation import noise_ceiling
+from scenarios.metrics import reference
 from scenarios.metrics.base import MapView
 from scenarios.metrics.survivability import DENSE, SPARSE, survivability
 from scenarios.metrics.table import compute_map_metrics
@@ -20,12 +22,12 @@ from scenarios.metrics.table import compute_map_metrics
 DATASET1 = Path(__file__).resolve().parents[1] / "scenarios" / "dataset1.yaml"
 
 
-def _survivability_times(maps, config) -> np.ndarray:
+def _survivability_times(maps, config, compute=survivability) -> np.ndarray:
     """Per map: a fresh view (so the obstacle rollout is paid) and the survivability."""
     out = np.empty(len(maps))
     for i, (spec, initial) in enumerate(maps):
         start = time.perf_counter()
-        survivability(MapView(spec.scenario, initial), config)
+        compute(MapView(spec.scenario, initial), config)
         out[i] = time.perf_counter() - start
     return out
 
@@ -41,14 +43,39 @@ def _linear_fit(maps, values: np.ndarray) -> str:
     )
 
 
+def _compare_profiles(maps, default: np.ndarray) -> None:
+    """The default and reference definitions on the same 540 maps."""
+    from scipy.stats import spearmanr
+
+    ref = np.array([reference.reference_survivability(MapView(m.scenario)).survivability_s
+                    for m in maps])  # fmt: skip
+    diff = ref - default
+    print(f"reference survivability range {ref.min():.2f} .. {ref.max():.2f} s; "
+          f"reference - default: median {np.median(diff):+.3f} s, "
+          f"mean |.| {np.mean(np.abs(diff)):.3f} s, max |.| {np.max(np.abs(diff)):.3f} s, "
+          f"SRCC {spearmanr(default, ref).statistic:.4f}")  # fmt: skip
+    speeds = np.array([dict(m.setting)["obstacles.random.speed"] for m in maps])
+    for v in np.unique(speeds):
+        rel = diff[speeds == v] / default[speeds == v]
+        print(f"  at {v:g} m/s: reference - default {np.mean(rel) * 100:+.1f} % "
+              f"(mean |.| {np.mean(np.abs(rel)) * 100:.1f} %)")  # fmt: skip
+
+
 def main() -> None:
     maps = expand_maps(load_dataset(DATASET1))
     pool = [(m, MapView(m.scenario).initial) for m in maps[::5]]  # 108 maps, every setting
     _survivability_times(pool[:10], SPARSE)  # warm-up
-    print("survivability, sparse (64)  ", summary_ms(_survivability_times(pool, SPARSE)),
-          "  target < 2 ms")  # fmt: skip
+    ref = reference.reference_survivability
+    _survivability_times(pool[:10], reference.SPARSE, ref)
+    sparse = _survivability_times(pool, SPARSE)
+    print("survivability, sparse (64)  ", summary_ms(sparse), "  target < 2 ms")
     print("survivability, dense (256)  ", summary_ms(_survivability_times(pool, DENSE)),
           "  target < 10 ms")  # fmt: skip
+    ref_sparse = _survivability_times(pool, reference.SPARSE, ref)
+    print("reference survivability, sparse (64)", summary_ms(ref_sparse), "  target < 2 ms",
+          f"  ({np.median(ref_sparse) / np.median(sparse):.2f}x the default's median)")  # fmt: skip
+    ref_dense = _survivability_times(pool, reference.DENSE, ref)
+    print("reference survivability, dense (256)", summary_ms(ref_dense), "  target < 10 ms")
 
     start = time.perf_counter()
     table = compute_map_metrics(maps)
@@ -59,6 +86,7 @@ def main() -> None:
         print(f"  {metric.label:<26} {np.median(table.seconds[:, j]) * 1e3:7.2f} ms/map (median)")
     s = table.column("survivability")
     print(f"survivability range {s.min():.2f} .. {s.max():.2f} s (paper: 1.73 .. 10.64 s)")
+    _compare_profiles(maps, s)
     print("fit on the settings:", _linear_fit(maps, s))
     print("  (paper: D ~ -6.01 + 0.226 N + 2.65 r + 1.10 v, R^2 0.95)")
     # If success probability were exactly a logistic of survivability (three planners of

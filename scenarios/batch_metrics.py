@@ -25,6 +25,7 @@ from scenarios.evaluation import (
     score_metric,
     sigma_shares,
 )
+from scenarios.metric_profiles import DEFAULT_PROFILE
 from scenarios.metrics.table import compute_map_metrics
 from scenarios.runner.store import CSV_NAME, FlightRow, read_csv
 from scenarios.success import success_table
@@ -41,6 +42,7 @@ class MetricsOptions:
     resamples: int = 500  # bootstrap resamples; 0 turns the CIs off
     plots: bool = True
     progress: bool = True
+    profile: str = DEFAULT_PROFILE  # metric definitions: default (DESIGN.md) or reference
 
 
 def run_metrics(options: MetricsOptions) -> str:
@@ -75,7 +77,9 @@ def run_metrics(options: MetricsOptions) -> str:
         )
     specs = [known[int(m)] for m in table.map_ids]
     metrics = compute_map_metrics(
-        specs, progress=_progress(len(specs)) if options.progress else None
+        specs,
+        progress=_progress(len(specs)) if options.progress else None,
+        profile=options.profile,
     )
     success = table.success
 
@@ -94,7 +98,8 @@ def run_metrics(options: MetricsOptions) -> str:
     survivability = metrics.column("survivability")
     text = [
         f"{dataset.name}: {len(specs)} maps, {int(table.trials.sum())} flights, "
-        f"{len(table.combinations)} combinations"
+        f"{len(table.combinations)} combinations, {options.profile} metric definitions, "
+        f"obstacles drawn {dataset.trials.draw.replace('_', ' ')}"
         + (
             f" ({left_out} maps without a flight of every combination left out)" if left_out else ""
         ),
@@ -148,6 +153,7 @@ def _same_maps(dataset: Dataset, other: Dataset, where: Path) -> None:
         ("seeds", dataset.seeds, other.seeds),
         ("trials.start_goal", dataset.trials.start_goal, other.trials.start_goal),
         ("trials.max_speed", dataset.trials.max_speed, other.trials.max_speed),
+        ("trials.draw", dataset.trials.draw, other.trials.draw),
         ("combinations", dataset.combinations, other.combinations),
     ):
         if mine != theirs:

@@ -5,6 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from scenarios.metric_profiles import DEFAULT_PROFILE, PROFILES
+
+_PROFILE_HELP = (
+    "metric definitions: default (DESIGN.md) or reference (survivability and global "
+    "survivability exactly as the paper's code computes them)"
+)
+
 
 def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     surv = subparsers.add_parser(
@@ -16,6 +23,7 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     surv.add_argument("scenario", type=Path, metavar="SCENARIO.yaml")
     surv.add_argument("--dense", action="store_true", help="3 m sample spacing (256 samples)")
     surv.add_argument("--seed", type=_seed, help="override the scenario's seed")
+    surv.add_argument("--profile", choices=PROFILES, default=DEFAULT_PROFILE, help=_PROFILE_HELP)
     surv.set_defaults(func=_survivability)
 
     metrics = subparsers.add_parser(
@@ -47,6 +55,7 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         "--resamples", type=int, default=500, help="bootstrap resamples for CIs (0: none)"
     )
     metrics.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    metrics.add_argument("--profile", choices=PROFILES, default=DEFAULT_PROFILE, help=_PROFILE_HELP)
     metrics.set_defaults(func=_metrics)
 
 
@@ -65,25 +74,35 @@ def _survivability(args: argparse.Namespace) -> int:
     import json
 
     from bridge.scenario import load_scenario
+    from scenarios.metrics import reference
     from scenarios.metrics.base import MapView
     from scenarios.metrics.survivability import DENSE, SPARSE, survivability
 
     scenario = load_scenario(args.scenario)
     if args.seed is not None:
         scenario = dataclasses.replace(scenario, seed=args.seed)
-    config = DENSE if args.dense else SPARSE
     view = MapView(scenario)
-    result = survivability(view, config)
+    if args.profile == DEFAULT_PROFILE:
+        config = DENSE if args.dense else SPARSE
+        result = survivability(view, config)
+        offset = config.offset
+        survived = config.t_max
+    else:
+        config = reference.DENSE if args.dense else reference.SPARSE
+        result = reference.reference_survivability(view, config)
+        offset = float(result.xs[0]) if len(result.xs) else 0.0
+        survived = config.t_max - config.dt  # the reference scores a survivor T - dt
     out = {
         "survivability_s": round(result.survivability_s, 6),
+        "profile": args.profile,
         "samples": result.samples,
         "dense": bool(args.dense),
         "spacing_m": config.spacing,
-        "offset_m": config.offset,
+        "offset_m": offset,
         "t_max_s": config.t_max,
         "dt_s": config.dt,
         "min_survival_s": round(float(result.times.min()), 6) if result.samples else None,
-        "share_surviving_t_max": round(float((result.times >= config.t_max).mean()), 6)
+        "share_surviving_t_max": round(float((result.times >= survived).mean()), 6)
         if result.samples
         else None,
         "scenario": scenario.name,
@@ -109,6 +128,7 @@ def _metrics(args: argparse.Namespace) -> int:
         also=tuple(args.also),
         resamples=args.resamples,
         plots=not args.no_plots,
+        profile=args.profile,
     )
     print(run_metrics(options))
     return 0

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bridge.scenario import Scenario
-from scenarios.metrics.rollout import obstacle_rollout
+from scenarios.metrics.rollout import obstacle_rollout, reference_rollout
 from sitl.motion import ObstacleState
 from sitl.obstacles import generate_obstacles
 from sitl.world import StaticMap
@@ -52,6 +52,7 @@ class MapView:
         self.vehicle_radius = float(scenario.vehicle.radius)
         self._min_steps = min_steps
         self._rollout: tuple[float, np.ndarray] | None = None
+        self._reference: tuple[float, np.ndarray] | None = None
 
     @property
     def motion(self) -> str:
@@ -68,6 +69,17 @@ class MapView:
             length = max(steps, self._min_steps)
             cached = (dt, obstacle_rollout(self.initial, self.motion, self.size, dt, length))
             self._rollout = cached
+        return cached[1][:steps]
+
+    def reference_positions(self, steps: int, dt: float) -> np.ndarray:
+        """Obstacle centres at steps 0..steps-1 as the paper's code moves them (constant
+        velocity, turning at the inner edge of its one-cell wall band), (steps, N, 2)."""
+        cached = self._reference
+        if cached is None or cached[0] != dt or len(cached[1]) < steps:
+            length = max(steps, self._min_steps + 1)
+            band = self.static.resolution
+            cached = (dt, reference_rollout(self.initial, self.size, band, dt, length))
+            self._reference = cached
         return cached[1][:steps]
 
     def free_samples(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scenarios.datasets import MapSpec
+from scenarios.metric_profiles import DEFAULT_PROFILE
 from scenarios.metrics import all_metrics
 from scenarios.metrics.base import MapView, Metric
 
@@ -41,9 +42,10 @@ def compute_map_metrics(
     maps: Sequence[MapSpec],
     metrics: Sequence[Metric] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    profile: str = DEFAULT_PROFILE,
 ) -> MapMetrics:
-    """Every metric on every map, in map order."""
-    chosen = tuple(all_metrics() if metrics is None else metrics)
+    """Every metric (of `profile`, unless `metrics` lists them) on every map, in map order."""
+    chosen = tuple(all_metrics(profile) if metrics is None else metrics)
     values = np.empty((len(maps), len(chosen)))
     seconds = np.empty_like(values)
     setup = np.empty(len(maps))
@@ -54,6 +56,8 @@ def compute_map_metrics(
         start = time.perf_counter()
         view = MapView(spec.scenario, min_steps=ROLLOUT_STEPS)
         view.positions(ROLLOUT_STEPS, ROLLOUT_DT)
+        if profile != DEFAULT_PROFILE:
+            view.reference_positions(ROLLOUT_STEPS + 1, ROLLOUT_DT)
         setup[i] = time.perf_counter() - start
         for j, metric in enumerate(chosen):
             start = time.perf_counter()

@@ -140,3 +140,29 @@ def test_metrics_also_counts_another_batch_of_the_same_maps_once_per_trial(
     assert main([*args, "--also", str(third)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.endswith("seeds differs from " + str(first / "dataset.yaml")) and "\n" not in err
+
+
+def test_metrics_reference_profile_measures_per_trial_maps_as_the_paper(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    """per_trial maps are measured as drawn from (5, 5), with the reference definitions."""
+    from scenarios.metrics.reference import reference_survivability
+
+    data = {**DATASET, "trials": {**DATASET["trials"], "draw": "per_trial"}}
+    run = tmp_path / "run"
+    _batch(run, data)
+    args = ["metrics", str(run), "--no-plots", "--resamples", "0"]
+    assert main([*args, "--profile", "reference"]) == 0
+    out = capsys.readouterr().out
+    assert "reference metric definitions, obstacles drawn per trial" in out
+    with (run / "maps.csv").open() as handle:
+        rows = {int(r["map_id"]): float(r["survivability"]) for r in csv.DictReader(handle)}
+    for spec in expand_maps(load_dataset(run / "dataset.yaml")):
+        assert spec.scenario.vehicle.start == (5.0, 5.0)
+        expected = reference_survivability(MapView(spec.scenario)).survivability_s
+        assert rows[spec.map_id] == pytest.approx(expected, rel=1e-5)  # 6 digits
+    assert main(args) == 0
+    assert "default metric definitions" in capsys.readouterr().out
+    with (run / "maps.csv").open() as handle:
+        default = {int(r["map_id"]): float(r["survivability"]) for r in csv.DictReader(handle)}
+    assert default != rows

@@ -1,0 +1,120 @@
+"""Survivability and global survivability exactly as the paper's code computes them.
+
+The `reference` metric profile (see `scenarios.metrics.PROFILES`) swaps these in for the
+default definitions of DESIGN.md, under the same column names:
+
+- samples: a static MAV at offset + k spacing while < size - offset, offset = wall band
+  (one cell) + MAV radius, so {2, 8, ..., 44} m on a 50 m map (the grid stops short of
+  48 m); only moving obstacles count (static blocks and walls are not checked);
+- motion: constant velocity turning at [1 + r, 49 - r] in the same step
+  (`rollout.reference_rollout`), not the world's reflection at [r, 50 - r];
+- timing: the environment steps once before the first check, then each 0.1 s check
+  precedes the next step; a sample first touched at check k (after k + 1 steps) scores
+  k dt - dt, clipped at 0, and one never touched T - dt (11.9 s of a 12 s horizon);
+- global survivability: the 4 x 4 sub-grid of every second sample from the first (the
+  reference uses only that one), 24 s of checks, released at 0, 4, ..., 20 s; a release
+  scores the time to the first check at or after it where any MAV of the sub-grid is
+  touched, less dt, clipped at 0; the metric is the mean over the six releases.
+
+The map the reference measures is the one drawn from its default start (5, 5) m: a
+`per_trial` dataset's maps are drawn so (`scenarios.datasets`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from scenarios.metrics.base import MapView, Metric
+from scenarios.metrics.survivability import SurvivabilityResult, first_true, hit_matrix
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class ReferenceSurvivabilityConfig:
+    spacing: float = 6.0  # m; the dense variant 3 m
+    t_max: float = 12.0  # s
+    dt: float = 0.1  # s
+
+    @property
+    def steps(self) -> int:
+        return round(self.t_max / self.dt)
+
+
+@dataclass(frozen=True)
+class ReferenceGlobalConfig:
+    spacing: float = 6.0  # m
+    stride: int = 2  # the sub-grid: every stride-th sample from the first
+    release_times: tuple[float, ...] = (0.0, 4.0, 8.0, 12.0, 16.0, 20.0)  # s
+    record: float = 24.0  # s of checks
+    dt: float = 0.1  # s
+
+    @property
+    def steps(self) -> int:
+        return round(self.record / self.dt)
+
+
+SPARSE = ReferenceSurvivabilityConfig()
+DENSE = ReferenceSurvivabilityConfig(spacing=3.0)
+GLOBAL = ReferenceGlobalConfig()
+
+
+def reference_axis(length: float, offset: float, spacing: float) -> np.ndarray:
+    """offset + k spacing for every k with a value strictly below length - offset."""
+    count = int(np.ceil((length - 2.0 * offset) / spacing - _EPS))
+    return offset + spacing * np.arange(max(count, 0), dtype=np.float64)
+
+
+def reference_grid(view: MapView, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    offset = view.static.resolution + view.vehicle_radius
+    return (
+        reference_axis(view.size[0], offset, spacing),
+        reference_axis(view.size[1], offset, spacing),
+    )
+
+
+def _checks(view: MapView, xs: np.ndarray, ys: np.ndarray, count: int, dt: float) -> np.ndarray:
+    """(X, Y, count): sample touched at check k, the positions after k + 1 steps."""
+    positions = view.reference_positions(count + 1, dt)[1:]
+    return hit_matrix(xs, ys, positions, view.initial.radii, view.vehicle_radius)
+
+
+def reference_survivability(
+    view: MapView, config: ReferenceSurvivabilityConfig = SPARSE
+) -> SurvivabilityResult:
+    xs, ys = reference_grid(view, config.spacing)
+    first = first_true(_checks(view, xs, ys, config.steps, config.dt)).ravel()
+    touched = np.where(first < config.steps, first * config.dt, config.t_max)
+    times = np.maximum(touched - config.dt, 0.0)
+    value = float(times.mean()) if len(times) else config.t_max - config.dt
+    return SurvivabilityResult(value, times, xs, ys, config)  # type: ignore[arg-type]
+
+
+def reference_global_survivability(view: MapView, config: ReferenceGlobalConfig = GLOBAL) -> float:
+    xs, ys = reference_grid(view, config.spacing)
+    xs, ys = xs[:: config.stride], ys[:: config.stride]
+    group = _checks(view, xs, ys, config.steps, config.dt).any(axis=(0, 1))  # (K,)
+    k = np.arange(config.steps)
+    # first touched check at or after each k (config.steps where none)
+    index = np.where(group, k, config.steps)
+    next_hit = np.minimum.accumulate(index[::-1])[::-1]
+    releases = np.array([round(t / config.dt) for t in config.release_times])
+    scores = np.maximum((next_hit[releases] - releases) * config.dt - config.dt, 0.0)
+    return float(scores.mean())
+
+
+def _sparse(view: MapView) -> float:
+    return reference_survivability(view, SPARSE).survivability_s
+
+
+def _dense(view: MapView) -> float:
+    return reference_survivability(view, DENSE).survivability_s
+
+
+METRICS = (
+    Metric("survivability", "survivability (sparse)", False, _sparse),
+    Metric("survivability_dense", "survivability (dense)", False, _dense),
+    Metric("global_survivability", "global survivability", False, reference_global_survivability),
+)
