@@ -25,6 +25,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink
 
 from bridge.errors import SwerveError
+from sitl.autopilot.wire_fit import fit
 
 API_BIND_BASE, API_REMOTE_BASE = 14580, 14540
 GCS_BIND_BASE, GCS_REMOTE_DEFAULT = 18570, 14550
@@ -32,6 +33,7 @@ GCS_BIND_BASE, GCS_REMOTE_DEFAULT = 18570, 14550
 UNSIGNED_ALLOWED = frozenset(
     {mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_RADIO_STATUS}
 )
+MAX_INSTANCES = 250  # system id 1 + instance within MAV_SYS_ID's 1..250
 _MAX_DATAGRAM = 65535
 MTU = 1400  # bytes of MAVLink per outgoing datagram (PX4 batches messages the same way)
 _HEADER_V2 = struct.Struct("<BBBBBBBHB")
@@ -91,6 +93,15 @@ def pack_v2(msg: Any, seq: int, system_id: int, component_id: int) -> bytes:
     return body + struct.pack("<H", crc)
 
 
+def pack_frame(msg: Any, seq: int, system_id: int, component_id: int) -> bytes:
+    """`pack_v2`, with every field fitted into its wire type first if it does not pack as
+    it is (a uint16 of 68,850 mV, a float32 of 1e39): one odd value never stops a send."""
+    try:
+        return pack_v2(msg, seq, system_id, component_id)
+    except (struct.error, OverflowError, ValueError, TypeError):
+        return pack_v2(fit(msg), seq, system_id, component_id)
+
+
 @dataclass(frozen=True)
 class LinkConfig:
     """One UDP link: where it binds and where it sends until a peer talks to it."""
@@ -104,8 +115,11 @@ def instance_links(
     instance: int, bind_host: str = "127.0.0.1", gcs_port: int = GCS_REMOTE_DEFAULT
 ) -> tuple[LinkConfig, LinkConfig]:
     """The API and GCS links of SITL instance `instance`, as PX4 numbers them."""
-    if not 0 <= instance < 1000:
-        raise SwerveError(f"--instance: expected 0..999, got {instance}")
+    if not 0 <= instance < MAX_INSTANCES:
+        raise SwerveError(
+            f"--instance: expected 0..{MAX_INSTANCES - 1} (the MAVLink system id is"
+            f" 1 + instance, at most 250), got {instance}"
+        )
     remote_host = "127.0.0.1" if bind_host in ("0.0.0.0", "") else bind_host
     return (
         LinkConfig(
@@ -238,22 +252,35 @@ class MavlinkLink:
         return good
 
     def pack(self, msg: Any) -> bytes:
+        """The frame of `msg`; a field outside its wire type is fitted into it first (a
+        message that still cannot be packed is counted in `send_errors` and gives b"")."""
         mav = self.mav
-        if mav.signing.sign_outgoing:
-            buf = msg.pack(mav)
-        else:
-            buf = pack_v2(msg, mav.seq, mav.srcSystem, mav.srcComponent)
+        try:
+            if mav.signing.sign_outgoing:
+                try:
+                    buf = msg.pack(mav)
+                except (struct.error, OverflowError, ValueError, TypeError):
+                    buf = fit(msg).pack(mav)
+            else:
+                buf = pack_frame(msg, mav.seq, mav.srcSystem, mav.srcComponent)
+        except (struct.error, OverflowError, ValueError, TypeError):
+            self.stats.send_errors += 1
+            return b""
         mav.seq = (mav.seq + 1) % 256
         return buf
 
     def send(self, msg: Any) -> None:
-        self.send_bytes(self.pack(msg))
+        buf = self.pack(msg)
+        if buf:
+            self.send_bytes(buf)
 
     def send_many(self, msgs: list[Any]) -> None:
         """Send messages packed back to back in as few datagrams as the MTU allows."""
         batch = b""
         for msg in msgs:
             buf = self.pack(msg)
+            if not buf:
+                continue
             if batch and len(batch) + len(buf) > MTU:
                 self.send_bytes(batch)
                 batch = b""

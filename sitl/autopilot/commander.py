@@ -232,7 +232,8 @@ class Commander:
         applied as the controller's MPC_XY_CRUISE."""
         if not math.isfinite(speed) or speed <= 0.0:
             return ACCEPTED  # -1 / NaN: no change, as in PX4
-        self.params.set("MPC_XY_CRUISE", min(speed, float(self.params.get("MPC_XY_VEL_MAX"))))
+        cruise = min(speed, float(self.params.get("MPC_XY_VEL_MAX")))
+        self.params.set("MPC_XY_CRUISE", cruise, checked=False)
         return ACCEPTED
 
     def terminate(self) -> Result:

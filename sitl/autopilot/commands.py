@@ -25,8 +25,10 @@ from sitl.autopilot.telemetry import (
     TelemetryFrame,
     autopilot_version,
 )
+from sitl.autopilot.wire_fit import fit
 
 AUTOPILOT_VERSION_ID = mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+INT32_MAX = 2**31 - 1
 _GLOBAL_FRAMES = (
     mavlink.MAV_FRAME_GLOBAL,
     mavlink.MAV_FRAME_GLOBAL_INT,
@@ -198,7 +200,8 @@ def get_home_position(ctx: CommandContext, _c: CommandArgs, _s: StreamSchedule) 
 
 
 def set_message_interval(ctx: CommandContext, c: CommandArgs, s: StreamSchedule) -> Reply:
-    if not math.isfinite(c.p1) or math.isinf(c.p2):
+    # MESSAGE_INTERVAL reports the interval as an int32: a longer one could never be read back.
+    if not math.isfinite(c.p1) or not math.isfinite(c.p2) or c.p2 > INT32_MAX:
         return _code(mavlink.MAV_RESULT_DENIED)
     msg_id = int(c.p1)
     if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
@@ -215,7 +218,7 @@ def get_message_interval(ctx: CommandContext, c: CommandArgs, s: StreamSchedule)
         return _code(mavlink.MAV_RESULT_DENIED)
     interval = s.interval_us(name)
     reply = mavlink.MAVLink_message_interval_message(MESSAGE_IDS[name], interval or -1)
-    return Reply(ACCEPTED, (reply,))
+    return Reply(ACCEPTED, (fit(reply),))
 
 
 HANDLERS: dict[int, Handler] = {

@@ -23,10 +23,13 @@ class Home:
         lat0, lon0 = math.radians(self.lat), math.radians(self.lon)
         x, y = north / EARTH_RADIUS, east / EARTH_RADIUS
         c = math.hypot(x, y)
+        if not math.isfinite(c):  # a diverged state has no place on Earth
+            return math.nan, math.nan, self.alt - down
         if c < 1e-15:
             return self.lat, self.lon, self.alt - down
         sin_c, cos_c = math.sin(c), math.cos(c)
-        lat = math.asin(cos_c * math.sin(lat0) + x * sin_c * math.cos(lat0) / c)
+        arg = cos_c * math.sin(lat0) + x * sin_c * math.cos(lat0) / c
+        lat = math.asin(max(-1.0, min(1.0, arg)))
         lon = lon0 + math.atan2(y * sin_c, c * math.cos(lat0) * cos_c - x * math.sin(lat0) * sin_c)
         return math.degrees(lat), math.degrees(lon), self.alt - down
 

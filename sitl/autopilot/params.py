@@ -4,6 +4,7 @@ Parameters are grouped in frozen dataclasses whose field names are PX4's paramet
 (the autopilot's own `AutopilotParams` here; the vehicle's SIH_*/MPC_*/MC_* groups come from
 `sitl.params`). A field typed ``int`` is an INT32 parameter, ``float`` a REAL32 one. On the wire
 INT32 values travel bytewise inside the float field (PARAM_ENCODE_BYTEWISE), as PX4 does.
+Every value is checked against PX4's range for it (`param_ranges`) before it is stored.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink
 
 from bridge.config import bounded
+from sitl.autopilot.param_ranges import in_range
 
 
 class ParamType(IntEnum):
@@ -58,7 +60,7 @@ class AutopilotParams:
         0.5, gt=0
     )  # m/s, vertical speed under which touchdown is detected
     BAT1_N_CELLS: int = bounded(4, gt=0)  # battery cells, sets the reported voltage
-    MAV_SYS_ID: int = bounded(1, gt=0)  # MAVLink system id (default 1 + instance)
+    MAV_SYS_ID: int = bounded(1, gt=0)  # MAVLink system id (default 1 + instance, <= 250)
 
 
 @dataclass(frozen=True)
@@ -68,10 +70,14 @@ class ParamInfo:
     group: int  # index of the group holding it
 
 
+INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
+
+
 def encode_value(value: float | int, ptype: ParamType) -> float:
     """The float that goes in PARAM_VALUE.param_value (INT32 bytewise, as PX4)."""
     if ptype == ParamType.INT32:
-        return struct.unpack("<f", struct.pack("<i", int(value)))[0]
+        number = max(INT32_MIN, min(INT32_MAX, int(value)))
+        return struct.unpack("<f", struct.pack("<i", number))[0]
     return float(value)
 
 
@@ -130,19 +136,23 @@ class ParamStore:
         info = self._infos[name]
         return getattr(self._groups[info.group], name)
 
-    def set(self, name: str, value: float | int) -> float | int:
-        """Set a parameter (converted to its type); returns the stored value."""
+    def set(self, name: str, value: float | int, *, checked: bool = True) -> bool:
+        """Store a parameter (converted to its type) if it is finite and, when `checked`, in
+        its range (`param_ranges`, PX4's metadata) and dataclass bounds; False: refused, the
+        old value kept. Unchecked sets are the autopilot's own (DO_CHANGE_SPEED's cruise)."""
         info = self._infos[name]
         if not math.isfinite(value):
-            return self.get(name)
+            return False
         stored: float | int = int(value) if info.type == ParamType.INT32 else float(value)
-        if not _within_bounds(self._fields[name], stored):
-            return self.get(name)  # PX4-like: the old value is echoed back
+        if info.type == ParamType.INT32 and not INT32_MIN <= stored <= INT32_MAX:
+            return False
+        if checked and not (in_range(name, stored) and _within_bounds(self._fields[name], stored)):
+            return False
         group = replace(self._groups[info.group], **{name: stored})
         self._groups[info.group] = group
         if self._on_change is not None:
             self._on_change(group)
-        return stored
+        return True
 
     def set_many(self, values: dict[str, float | int]) -> None:
         for name, value in values.items():
@@ -162,10 +172,11 @@ class ParamStore:
         return (self.value_message(name) for name in self._names)
 
     def handle(self, msg: Any) -> list[Any]:
-        """Answer PARAM_REQUEST_LIST / PARAM_REQUEST_READ / PARAM_SET like PX4.
-
-        Unknown names get no answer (clients time out), as on PX4.
-        """
+        """Answer PARAM_REQUEST_LIST / PARAM_REQUEST_READ / PARAM_SET as PX4's
+        mavlink_parameters.cpp does: an unknown name or index gets PARAM_ERROR
+        DOES_NOT_EXIST; a PARAM_SET whose type is not the parameter's is ignored (PX4 only
+        logs "param types mismatch"), never decoded as the other type; a value outside the
+        parameter's range gets PARAM_ERROR VALUE_OUT_OF_RANGE and the unchanged value."""
         kind = msg.get_type()
         if kind == "PARAM_REQUEST_LIST":
             return list(self.all_messages())
@@ -173,18 +184,33 @@ class ParamStore:
             name = _param_name(msg.param_id)
             if msg.param_index >= 0:
                 if msg.param_index >= len(self._names):
-                    return []
+                    return [_error(msg, "", msg.param_index, _DOES_NOT_EXIST)]
                 name = self._names[msg.param_index]
-            return [self.value_message(name)] if name in self._infos else []
+            if name not in self._infos:
+                return [_error(msg, name, -1, _DOES_NOT_EXIST)]
+            return [self.value_message(name)]
         if kind == "PARAM_SET":
             name = _param_name(msg.param_id)
             if name not in self._infos:
+                return [_error(msg, name, -1, _DOES_NOT_EXIST)]
+            ptype = self._infos[name].type
+            if msg.param_type != ptype:
                 return []
-            sent = msg.param_type
-            raw_type = ParamType(sent) if sent in (6, 9) else self._infos[name].type
-            self.set(name, decode_value(msg.param_value, raw_type))
-            return [self.value_message(name)]
+            if self.set(name, decode_value(msg.param_value, ptype)):
+                return [self.value_message(name)]
+            return [_error(msg, name, -1, _OUT_OF_RANGE), self.value_message(name)]
         return []
+
+
+_DOES_NOT_EXIST = mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST
+_OUT_OF_RANGE = mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE
+
+
+def _error(msg: Any, name: str, index: int, error: int) -> Any:
+    """PARAM_ERROR to the sender, naming the parameter (or the index, when one was asked)."""
+    return mavlink.MAVLink_param_error_message(
+        msg.get_srcSystem(), msg.get_srcComponent(), name.encode(), index, error
+    )
 
 
 def _within_bounds(f: Field, value: float) -> bool:

@@ -93,8 +93,8 @@ class StreamSchedule:
         False for a message this autopilot cannot stream, and for HEARTBEAT (as PX4).
         """
         name = next((n for n, i in MESSAGE_IDS.items() if i == msg_id), None)
-        if name is None or name == "HEARTBEAT" or interval_us != interval_us:
-            return False
+        if name is None or name == "HEARTBEAT" or not -(2**31) <= interval_us < 2**31:
+            return False  # NaN too: it compares False
         stream = self._streams[name]
         if interval_us < 0:
             stream.interval_us = 0

@@ -1,7 +1,10 @@
 """Telemetry messages as PX4 fills them, built from one snapshot of the autopilot.
 
 `TelemetryFrame` is taken once per scheduler tick; every builder is a pure function of it, so
-all messages of a tick describe the same instant (simulation time).
+all messages of a tick describe the same instant (simulation time). Builders never raise
+on a diverged state (NaN, inf, 1e39, a position off the Earth): integers come from `_int`,
+and a value outside its field's wire type is fitted into it when the link packs it
+(`sitl.endpoint.pack_frame`).
 """
 
 from __future__ import annotations
@@ -112,6 +115,24 @@ class TelemetryFrame:
         return self.home.to_global(*self.position)
 
 
+def _int(v: float) -> int:
+    """A rounded int of a state-derived value; NaN and infinities (a diverged state) read 0
+    here; the link then fits the value into its field (`pack_frame`)."""
+    return round(v) if math.isfinite(v) else 0
+
+
+def _pressure_hpa(amsl: float) -> float:
+    """ISA pressure: 0 above the model's 44 km ceiling (not a complex number), inf far
+    below the ground (not an OverflowError)."""
+    base = 1.0 - 2.25577e-5 * amsl
+    if not base > 0.0:
+        return 0.0
+    try:
+        return 1013.25 * math.pow(base, 5.25588)
+    except OverflowError:
+        return math.inf
+
+
 def heartbeat(f: TelemetryFrame) -> Any:
     return mavlink.MAVLink_heartbeat_message(
         mavlink.MAV_TYPE_QUADROTOR,
@@ -127,7 +148,7 @@ def sys_status(f: TelemetryFrame) -> Any:
     health = SENSORS_PRESENT | (PREARM_CHECK if f.health_ok else 0)
     present = SENSORS_PRESENT | PREARM_CHECK
     return mavlink.MAVLink_sys_status_message(
-        present, present, health, 250, int(f.battery_voltage * 1000), 120, 100, 0, 0, 0, 0, 0, 0
+        present, present, health, 250, _int(f.battery_voltage * 1000), 120, 100, 0, 0, 0, 0, 0, 0
     )
 
 
@@ -173,13 +194,13 @@ def odometry(f: TelemetryFrame) -> Any:
 def global_position_int(f: TelemetryFrame) -> Any:
     lat, lon, alt = f.global_position
     vn, ve, vd = f.velocity
-    hdg = round(math.degrees(f.euler[2]) % 360.0 * 100) % 36000
+    hdg = _int(math.degrees(f.euler[2]) % 360.0 * 100) % 36000
     return mavlink.MAVLink_global_position_int_message(
         f.time_ms,
-        round(lat * 1e7),
-        round(lon * 1e7),
-        round(alt * 1000),
-        round(-f.position[2] * 1000),
+        _int(lat * 1e7),
+        _int(lon * 1e7),
+        _int(alt * 1000),
+        _int(-f.position[2] * 1000),
         _clamp16(vn * 100),
         _clamp16(ve * 100),
         _clamp16(vd * 100),
@@ -191,19 +212,19 @@ def gps_raw_int(f: TelemetryFrame) -> Any:
     lat, lon, alt = f.global_position
     vn, ve, _ = f.velocity
     speed = math.hypot(vn, ve)
-    cog = round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100) % 36000 if speed > 0.1 else 0
+    cog = _int(math.degrees(math.atan2(ve, vn)) % 360.0 * 100) % 36000 if speed > 0.1 else 0
     return mavlink.MAVLink_gps_raw_int_message(
         f.time_us,
         mavlink.GPS_FIX_TYPE_3D_FIX,
-        round(lat * 1e7),
-        round(lon * 1e7),
-        round(alt * 1000),
+        _int(lat * 1e7),
+        _int(lon * 1e7),
+        _int(alt * 1000),
         70,
         100,
-        round(speed * 100),
+        _int(speed * 100),
         cog,
         12,
-        round(alt * 1000),
+        _int(alt * 1000),
         500,
         800,
         200,
@@ -221,15 +242,14 @@ def altitude(f: TelemetryFrame) -> Any:
 def vfr_hud(f: TelemetryFrame) -> Any:
     vn, ve, vd = f.velocity
     speed = math.hypot(vn, ve)
-    heading = round(math.degrees(f.euler[2])) % 360
+    heading = _int(math.degrees(f.euler[2])) % 360
     _, _, amsl = f.global_position
-    return mavlink.MAVLink_vfr_hud_message(
-        speed, speed, heading, round(100 * f.throttle), amsl, -vd
-    )
+    return mavlink.MAVLink_vfr_hud_message(speed, speed, heading, _int(100 * f.throttle), amsl, -vd)
 
 
 def battery_status(f: TelemetryFrame) -> Any:
-    cells = [4050] * min(f.battery_cells, 10) + [65535] * (10 - min(f.battery_cells, 10))
+    n = max(0, min(f.battery_cells, 10))
+    cells = [4050] * n + [65535] * (10 - n)
     return mavlink.MAVLink_battery_status_message(
         0,
         mavlink.MAV_BATTERY_FUNCTION_ALL,
@@ -246,9 +266,9 @@ def battery_status(f: TelemetryFrame) -> Any:
 def home_position(f: TelemetryFrame) -> Any:
     h = f.home
     return mavlink.MAVLink_home_position_message(
-        round(h.lat * 1e7),
-        round(h.lon * 1e7),
-        round(h.alt * 1000),
+        _int(h.lat * 1e7),
+        _int(h.lon * 1e7),
+        _int(h.alt * 1000),
         0.0,
         0.0,
         0.0,
@@ -269,7 +289,7 @@ def highres_imu(f: TelemetryFrame) -> Any:
     acc = f.to_body((ax, ay, az - GRAVITY))
     mag = f.to_body((0.21, 0.0, 0.43))
     _, _, amsl = f.global_position
-    pressure = 1013.25 * (1.0 - 2.25577e-5 * amsl) ** 5.25588
+    pressure = _pressure_hpa(amsl)
     return mavlink.MAVLink_highres_imu_message(
         f.time_us, *acc, *f.rates, *mag, pressure, 0.0, amsl, 25.0, 0x1FFF, 0
     )
@@ -302,7 +322,7 @@ def mission_current(f: TelemetryFrame) -> Any:
 
 def scaled_pressure(f: TelemetryFrame) -> Any:
     _, _, amsl = f.global_position
-    pressure = 1013.25 * (1.0 - 2.25577e-5 * amsl) ** 5.25588
+    pressure = _pressure_hpa(amsl)
     return mavlink.MAVLink_scaled_pressure_message(f.time_ms, pressure, 0.0, 2500)
 
 
@@ -324,12 +344,12 @@ def autopilot_version(f: TelemetryFrame, system_id: int) -> Any:
 
 def servo_output_raw(f: TelemetryFrame) -> Any:
     # PWM as PX4's SIH mixer reports it: 1000 us disarmed, 1000-2000 us with the output.
-    pwm = [round(1000 + 1000 * m) if f.armed else 1000 for m in f.motors]
+    pwm = [_int(1000 + 1000 * m) if f.armed else 1000 for m in f.motors]
     return mavlink.MAVLink_servo_output_raw_message(f.time_us & 0xFFFFFFFF, 0, *pwm, *([0] * 12))
 
 
 def _clamp16(v: float) -> int:
-    return max(-32768, min(32767, round(v)))
+    return max(-32768, min(32767, _int(v)))
 
 
 BUILDERS: dict[str, Callable[[TelemetryFrame], Any]] = {

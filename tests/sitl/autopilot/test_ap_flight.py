@@ -53,16 +53,16 @@ def test_takeoff_climbs_to_mis_takeoff_alt_then_holds(harness: Harness) -> None:
 
 def test_climb_rate_follows_mpc_tko_speed() -> None:
     rates = []
-    for speed in (0.8, 2.0):
+    for speed in (1.2, 2.0):
         h = Harness()
-        h.ap.params.set("MPC_TKO_SPEED", speed)
+        assert h.ap.params.set("MPC_TKO_SPEED", speed)
         h.ap.params.set("MIS_TAKEOFF_ALT", 6.0)
         h.run(BOOT_TIME + 0.1)
         h.command(ARM, 1)
         h.command(mavlink.MAV_CMD_NAV_TAKEOFF)
         h.run(1.0 + 1.5)  # spool-up, then climb
         rates.append(-h.state.velocity[2])
-    assert abs(rates[0] - 0.8) < 0.15 and abs(rates[1] - 2.0) < 0.3
+    assert abs(rates[0] - 1.2) < 0.2 and abs(rates[1] - 2.0) < 0.3
 
 
 def test_land_detects_touchdown_and_disarms_after_com_disarm_land(harness: Harness) -> None:

@@ -58,13 +58,13 @@ def test_collisions_listeners_crash_and_reset() -> None:
 def test_datalink_loss_failsafe_with_nav_dll_act(harness: Harness) -> None:
     h = harness
     h.ap.params.set("NAV_DLL_ACT", 2)  # RTL
-    h.ap.params.set("COM_DL_LOSS_T", 3)
+    h.ap.params.set("COM_DL_LOSS_T", 5)  # PX4's minimum
     h.ap.params.set("RTL_RETURN_ALT", 4.0)
     h.send(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3))
     h.run(BOOT_TIME + 0.1)
     h.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     h.command(mavlink.MAV_CMD_NAV_TAKEOFF)
-    quiet = 3.0 - BOOT_TIME - 0.2  # until just before COM_DL_LOSS_T after the heartbeat
+    quiet = 5.0 - BOOT_TIME - 0.2  # until just before COM_DL_LOSS_T after the heartbeat
     assert h.run(quiet, until=lambda: h.ap.commander.failsafe is not None) is False
     assert h.run(2.0, until=lambda: h.ap.commander.failsafe is not None)
     assert h.ap.commander.mode == modes.RTL

@@ -77,16 +77,23 @@ def test_param_protocol_list_read_set() -> None:
     assert echo.param_value == 3.0 and store.group(McParams).MPC_XY_VEL_MAX == 3.0
     assert isinstance(changed[-1], McParams)
 
-    # Out of bounds: refused, the old value echoed back. Unknown: no answer (as PX4).
+    # Out of range: PARAM_ERROR and the old value echoed. Unknown: PARAM_ERROR (as PX4).
     bad = mavlink.MAVLink_param_set_message(1, 1, b"SIH_MASS", -1.0, 9)
-    (echo,) = store.handle(_parse(bad))
+    error, echo = store.handle(_parse(bad))
+    assert error.get_type() == "PARAM_ERROR" and error.param_id == "SIH_MASS"
+    assert error.error == mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE
     assert echo.param_value == 1.0
-    assert store.handle(_parse(mavlink.MAVLink_param_set_message(1, 1, b"NOPE", 1.0, 9))) == []
+    (missing,) = store.handle(_parse(mavlink.MAVLink_param_set_message(1, 1, b"NOPE", 1.0, 9)))
+    assert missing.get_type() == "PARAM_ERROR" and missing.param_id == "NOPE"
+    assert missing.error == mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST
     read = mavlink.MAVLink_param_request_read_message(1, 1, b"MIS_TAKEOFF_ALT", -1)
     (echo,) = store.handle(_parse(read))
     assert math.isclose(echo.param_value, 2.5)
     by_index = mavlink.MAVLink_param_request_read_message(1, 1, b"", 0)
     assert store.handle(_parse(by_index))[0].param_id == names[0]
+    beyond = mavlink.MAVLink_param_request_read_message(1, 1, b"", len(store))
+    (missing,) = store.handle(_parse(beyond))
+    assert missing.param_index == len(store)
 
 
 def test_stream_deadlines_keep_rate_on_a_coarse_tick() -> None:
