@@ -86,7 +86,7 @@ def test_an_empty_map_scores_the_horizon_less_one_step() -> None:
 
 def test_static_blocks_do_not_count() -> None:
     """Only moving obstacles are checked: a block over samples changes nothing."""
-    block = {"min": [0.0, 0.0], "max": [10.0, 10.0]}
+    block = {"min": [30.0, 0.0], "max": [40.0, 10.0]}
     plain = one_obstacle([20.0, 26.0], [-2.0, 0.0], 0.5)
     blocked = one_obstacle([20.0, 26.0], [-2.0, 0.0], 0.5, static=[block])
     assert reference_survivability(blocked).samples == 64
