@@ -1,7 +1,7 @@
 """Lockstep across processes: flight speed, per-step transport overhead, round-trip latencies.
 
 1. `swerve sitl --lockstep` (a subprocess) + the autonomy node (in this process, so its
-   steps can be timed) flying local primitives on the default scenario: wall time vs
+   steps can be timed) flying local primitives on `scenarios/maps/hard.yaml`: wall time vs
    simulated time, and where each control step's wall time goes.
 2. MAVLink COMMAND_LONG -> COMMAND_ACK and Zenoh pub -> echo -> sub round trips on loopback.
 3. The same node against the SITL in real time: setpoint -> telemetry delay, i.e. from a
@@ -22,13 +22,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 import zenoh
 
 from benchmarks.timing import spin, summary_ms, summary_us
 
 INSTANCE, ZENOH, GCS_PORT = 29, "tcp/127.0.0.1:17531", 14729
 ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "scenarios" / "maps" / "hard.yaml"  # 20 obstacles at 4 m/s, seed 7
 
 
 def _sitl(scenario: Path, *extra: str, trace: Path | None = None) -> subprocess.Popen:
@@ -166,7 +166,7 @@ def bench_lockstep_flight(scenario_path: Path) -> None:
     result, timed, _ = _fly(scenario_path, lockstep=True, trace=trace)
     gap, wait, plan = (np.asarray(x) for x in (timed.tick_gap, timed.wait, timed.plan))
     sim_s = len(gap) * 0.1
-    print(f"lockstep flight (local primitives, default scenario): {result.outcome}, "
+    print(f"lockstep flight (local primitives, maps/hard.yaml): {result.outcome}, "
           f"{result.flight_time:.1f} s simulated in OFFBOARD")  # fmt: skip
     print(f"  wall per 0.1 s control step   {summary_ms(gap)}  ->  "
           f"{sim_s / gap.sum():.1f}x real time")  # fmt: skip
@@ -366,24 +366,20 @@ def bench_round_trips() -> None:
     from autonomy.link.mavlink import MavlinkLink
     from bridge.zenoh import SessionConfig, open_session
 
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "s.yaml"
-        from bridge.scenario import default_scenario, scenario_to_dict
-
-        path.write_text(yaml.safe_dump(scenario_to_dict(default_scenario())))
-        link = MavlinkLink(f"udpin://127.0.0.1:{14540 + INSTANCE}")
-        sitl = _sitl(path)
-        try:
-            link.connect(60.0)
-            rtt = []
-            for _ in range(300):
-                t0 = time.perf_counter()
-                link.command(mavlink.MAV_CMD_REQUEST_MESSAGE, (float(mavlink.MAVLINK_MSG_ID_PING),))
-                rtt.append(time.perf_counter() - t0)
-            print(f"MAVLink COMMAND_LONG -> ACK     {summary_us(np.asarray(rtt))}")
-        finally:
-            _stop(sitl)
-            link.close()
+    path = SCENARIO
+    link = MavlinkLink(f"udpin://127.0.0.1:{14540 + INSTANCE}")
+    sitl = _sitl(path)
+    try:
+        link.connect(60.0)
+        rtt = []
+        for _ in range(300):
+            t0 = time.perf_counter()
+            link.command(mavlink.MAV_CMD_REQUEST_MESSAGE, (float(mavlink.MAVLINK_MSG_ID_PING),))
+            rtt.append(time.perf_counter() - t0)
+        print(f"MAVLink COMMAND_LONG -> ACK     {summary_us(np.asarray(rtt))}")
+    finally:
+        _stop(sitl)
+        link.close()
     hub = open_session(SessionConfig(listen=(ZENOH,)))
     spoke = open_session(SessionConfig(connect=(ZENOH,)))
     got = threading.Event()
@@ -450,16 +446,11 @@ def bench_real_time(scenario_path: Path) -> None:
 
 
 def main() -> None:
-    from bridge.scenario import default_scenario, scenario_to_dict
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "default.yaml"
-        path.write_text(yaml.safe_dump(scenario_to_dict(default_scenario())))
-        bench_lockstep_flight(path)
-        bench_transport(path)
-        bench_protocol_floor()
-        bench_round_trips()
-        bench_real_time(path)
+    bench_lockstep_flight(SCENARIO)
+    bench_transport(SCENARIO)
+    bench_protocol_floor()
+    bench_round_trips()
+    bench_real_time(SCENARIO)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""`swerve analyze FLIGHT.mcap [--plot out.png] [--json] [--recover]`."""
+"""`swerve analyze FLIGHT.mcap [--plot out.png] [--animate out.gif] [--json] [--recover]`."""
 
 from __future__ import annotations
 
@@ -16,7 +16,12 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("flight", type=Path, help="the flight log (.mcap)")
     parser.add_argument("--plot", type=Path, metavar="PNG", help="write a picture of the flight")
-    parser.add_argument("--gif", type=Path, metavar="GIF", help="write an animation of the flight")
+    parser.add_argument(
+        "--animate",
+        type=Path,
+        metavar="GIF",
+        help="play the flight back from the log: a GIF, or an MP4 (needs ffmpeg) for .mp4",
+    )
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument(
         "--recover",
@@ -51,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         path = target
-    log = load_flight(path)
+    log = load_flight(path, scans=args.animate is not None)
     report = analyze(log)
     print(report.to_json() if args.json else format_report(report))
     if args.plot is not None:
@@ -60,10 +65,10 @@ def run(args: argparse.Namespace) -> int:
         plot_flight(log, report, args.plot)
         if not args.json:
             print(f"{'plot':<16}  {args.plot}")
-    if args.gif is not None:
-        from scenarios.analyze_plot import animate_flight
+    if args.animate is not None:
+        from scenarios.animate import animate_flight
 
-        animate_flight(log, args.gif)
+        animate_flight(log, report, args.animate)
         if not args.json:
-            print(f"{'animation':<16}  {args.gif}")
+            print(f"{'animation':<16}  {args.animate}")
     return 0

@@ -2,8 +2,9 @@
 
 Starts `swerve sitl --lockstep` and `swerve fly` exactly as a user would, watches the ground
 truth on Zenoh, and when the flight ends stops the simulator with SIGINT, then writes the
-picture and prints the outcome (the trial's first event: success, a collision, deadlock or
-timeout) with the map's survivability.
+picture and the animation and prints the outcome (the trial's first event: success, a
+collision, deadlock or timeout) with the map's survivability. The built-in map is
+`maps/demo.yaml`; `maps/hard.yaml` is the hard one it compares with.
 """
 
 from __future__ import annotations
@@ -24,6 +25,11 @@ import yaml
 from bridge.errors import SwerveError
 from bridge.scenario import Scenario, scenario_to_dict
 from bridge.schemas.truth import SimTruth
+
+MAPS = Path(__file__).resolve().parent / "maps"
+DEMO_MAP = MAPS / "demo.yaml"  # the default stack flies it to the goal, obstacles close by
+HARD_MAP = MAPS / "hard.yaml"  # `swerve demo --hard`
+HARD_SEEDS = 8  # maps of the hard map's setting flown in-process for the comparison line
 
 STOP_GRACE = 5.0  # s for a process to exit after SIGINT before it is killed
 LOCKSTEP_TIMEOUT = 10.0  # wall s the SITL waits for the autonomy before running on its own
@@ -88,6 +94,37 @@ class DemoResult:
     survivability: float | None
     png: Path
     mcap: Path | None
+    animation: Path | None = None
+
+
+@dataclass(frozen=True)
+class HardMapResult:
+    """How the same stack fares on maps of the hard map's setting (in-process flights)."""
+
+    survivability: float
+    successes: int
+    flights: int
+    seeds: tuple[int, int]
+
+
+def fly_hard_maps(planner: str | None, gaze: str | None, seeds: int = HARD_SEEDS):
+    """The hard map and `seeds - 1` more of its setting (consecutive seeds), each flown by
+    the in-process closed loop: a quick, deterministic measure beside the demo's flight."""
+    import dataclasses
+
+    from autonomy.closed_loop import run_closed_loop
+    from bridge.scenario import load_scenario
+    from scenarios.metrics.base import MapView
+    from scenarios.metrics.survivability import survivability as survivability_of
+
+    hard = load_scenario(HARD_MAP)
+    first = hard.seed
+    wins = 0
+    for seed in range(first, first + seeds):
+        flight = run_closed_loop(dataclasses.replace(hard, seed=seed), planner, gaze)
+        wins += flight.outcome == "success"
+    s = survivability_of(MapView(hard)).survivability_s
+    return HardMapResult(s, wins, seeds, (first, first + seeds - 1))
 
 
 def vehicle_params(scenario: Scenario) -> list[str]:
@@ -240,11 +277,13 @@ def _result(
         with contextlib.suppress(ImportError):
             from scenarios.analyze import analyze
             from scenarios.analyze_plot import plot_flight as plot_log
+            from scenarios.animate import animate_flight
             from scenarios.flight_log import load_flight
 
-            flight = load_flight(mcap)
+            flight = load_flight(mcap, scans=True)
             report = analyze(flight)
             plot_log(flight, report, png)
+            gif = animate_flight(flight, report, png.with_suffix(".gif"))
             return DemoResult(
                 outcome=report.outcome,
                 fly_outcome=fly_outcome,
@@ -255,6 +294,7 @@ def _result(
                 survivability=survivability,
                 png=png,
                 mcap=mcap,
+                animation=gif,
             )
     outcome = f"{log.collisions[0].kind}_collision" if log.collisions else fly_outcome
     path = np.asarray(log.vehicle)

@@ -8,13 +8,18 @@ import argparse
 def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "demo",
-        help="fly the built-in scenario: swerve sitl --lockstep + swerve fly, log and picture",
+        help="fly the built-in scenario: swerve sitl --lockstep + swerve fly, log and pictures",
         description="Start `swerve sitl --lockstep` and `swerve fly` as separate processes on "
-        "the built-in scenario, fly it to the goal, write flight.mcap and flight.png, print "
-        "the outcome and the map's survivability, and stop everything.",
+        "the built-in scenario, fly it to the goal, write flight.mcap, flight.png and "
+        "flight.gif, print the outcome, the map's survivability and how the same stack fares "
+        "on a hard map, and stop everything.",
     )
     p.add_argument("--out", metavar="DIR", default="swerve-demo", help="output directory")
-    p.add_argument("--scenario", metavar="FILE", help="another scenario YAML instead")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--scenario", metavar="FILE", help="another scenario YAML instead")
+    which.add_argument(
+        "--hard", action="store_true", help="fly the hard map (scenarios/maps/hard.yaml) instead"
+    )
     p.add_argument("--instance", type=int, default=0, help="SITL instance (ports +I)")
     p.add_argument("--zenoh", metavar="ENDPOINT", help="Zenoh hub endpoint of the SITL")
     p.add_argument("--gcs-port", type=int, default=14550, help="the SITL's GCS link target port")
@@ -36,10 +41,11 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
 def run_demo_command(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from bridge.scenario import default_scenario, load_scenario
-    from scenarios.demo import DemoConfig, run_demo
+    from bridge.scenario import load_scenario
+    from scenarios.demo import DEMO_MAP, HARD_MAP, DemoConfig, fly_hard_maps, run_demo
 
-    scenario = load_scenario(args.scenario) if args.scenario else default_scenario()
+    built_in = not (args.scenario or args.hard)
+    scenario = load_scenario(args.scenario or (HARD_MAP if args.hard else DEMO_MAP))
     result = run_demo(
         DemoConfig(
             out=Path(args.out),
@@ -54,8 +60,9 @@ def run_demo_command(args: argparse.Namespace) -> int:
             foxglove=args.foxglove,
         )
     )
-    if result.fly_outcome != result.outcome:  # the autonomy cannot see the truth
-        print(f"demo: swerve fly reported {result.fly_outcome}; the ground truth: {result.outcome}")
+    # the autonomy judges from what a real vehicle knows; the log's ground truth may disagree
+    agree = "agrees" if result.fly_outcome == result.outcome else f"says {result.outcome}"
+    print(f"demo: swerve fly reported {result.fly_outcome}; the ground truth {agree}")
     print(
         f"demo: outcome {result.outcome} in {result.flight_time:.1f} s, path "
         f"{result.path_length:.1f} m, min clearance {result.min_clearance:.2f} m, "
@@ -63,6 +70,15 @@ def run_demo_command(args: argparse.Namespace) -> int:
     )
     if result.survivability is not None:
         print(f"demo: map survivability {result.survivability:.2f} s (higher is easier)")
-    written = [str(result.png)] + ([str(result.mcap)] if result.mcap else [])
+    if built_in:
+        hard = fly_hard_maps(args.planner, args.gaze)
+        print(
+            f"demo: on a hard map (survivability {hard.survivability:.2f} s) the same stack "
+            f"reaches the goal in {hard.successes} of {hard.flights} flights (maps of its "
+            f"setting, seeds {hard.seeds[0]}-{hard.seeds[1]}, flown in-process); "
+            "`swerve demo --hard` flies it"
+        )
+    written = [str(result.png)]
+    written += [str(p) for p in (result.animation, result.mcap) if p is not None]
     print(f"demo: wrote {', '.join(written)}")
     return 0  # the demo ran; a collision is an outcome to show, not an error

@@ -3,7 +3,9 @@
 Only what `swerve analyze` needs is decoded: ground truth, the scenario, flight modes
 (`fmu/out/vehicle_status`, or the autopilot's HEARTBEATs in `/mavlink`), setpoints
 (`fmu/in/trajectory_setpoint`, or SET_POSITION_TARGET_LOCAL_NED frames), odometry and
-plans. Every problem with the file is a one-line `SwerveError` naming the file.
+plans (with the tracker's obstacles), and on request the range scans (`scans=True`, for
+`swerve analyze --animate`). Every problem with the file is a one-line `SwerveError` naming
+the file.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from __future__ import annotations
 import json
 import struct
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -28,10 +30,11 @@ from bridge.channels import (
 )
 from bridge.errors import SwerveError
 from bridge.scenario import Scenario, parse_scenario
-from bridge.schemas import Plan, SimTruth, VehicleStatus
+from bridge.schemas import Plan, Scan, SimTruth, VehicleStatus
 from bridge.schemas.codec import SchemaDecodeError
 from bridge.schemas.registry import (
     PLAN,
+    SCAN,
     TRAJECTORY_SETPOINT,
     TRUTH,
     VEHICLE_ODOMETRY,
@@ -91,6 +94,10 @@ class FlightLog:
     plan_status: tuple[str, ...]
     plan_cycle: np.ndarray  # (P,) s
     plan_paths: tuple[np.ndarray, ...]  # planned positions per plan, map frame
+    plan_tracks: tuple[np.ndarray, ...] = ()  # per plan: (k, 3) tracked x, y, radius
+    scan_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (R,) with scans=True
+    scan_origin: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (R, 2)
+    scan_endpoints: tuple[np.ndarray, ...] = ()  # per scan: (rays, 2) ray ends, map frame
 
     @property
     def reported(self) -> dict[str, str]:
@@ -290,8 +297,9 @@ def _stamped_vectors(
     return stamps, vectors
 
 
-def load_flight(path: str | Path) -> FlightLog:
-    """Read a flight log; one-line errors for a missing, foreign, truncated or empty file."""
+def load_flight(path: str | Path, *, scans: bool = False) -> FlightLog:
+    """Read a flight log; one-line errors for a missing, foreign, truncated or empty file.
+    The range scans (most of a log's bytes) are decoded only with `scans`."""
     path = Path(path)
     check_file(path)
     try:
@@ -305,7 +313,7 @@ def load_flight(path: str | Path) -> FlightLog:
             vehicle = metadata[METADATA_NAME].get("vehicle", "v0")
             keys = {
                 s: f"swerve/{vehicle}/{s}"
-                for s in (TRUTH, VEHICLE_STATUS, TRAJECTORY_SETPOINT, VEHICLE_ODOMETRY, PLAN)
+                for s in (TRUTH, VEHICLE_STATUS, TRAJECTORY_SETPOINT, VEHICLE_ODOMETRY, PLAN, SCAN)
             }
             present = {c.topic for c in summary.channels.values()}
             for needed in (SCENARIO_TOPIC, keys[TRUTH]):
@@ -313,6 +321,8 @@ def load_flight(path: str | Path) -> FlightLog:
                     raise _fail(path, f"channels: missing {needed}")
             counts = _message_counts(summary)
             topics = [SCENARIO_TOPIC, *(k for k in keys.values() if counts.get(k, 0))]
+            if not scans and keys[SCAN] in topics:
+                topics.remove(keys[SCAN])
             if not (counts.get(keys[VEHICLE_STATUS]) and counts.get(keys[TRAJECTORY_SETPOINT])):
                 topics.append(MAVLINK_TOPIC)  # modes or setpoints only on the wire
             records = _collect(reader, f, summary, topics)
@@ -361,6 +371,7 @@ def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -
         sp_ned = np.array([s[1:] for s in mav_setpoints], dtype=float).reshape(-1, 3)
     odom_t, odom_ned = _stamped_vectors(path, keys[VEHICLE_ODOMETRY], records, "position")
     plans: list[Plan] = _decode(path, keys[PLAN], Plan, records.get(keys[PLAN], []))
+    sweeps: list[Scan] = _decode(path, keys[SCAN], Scan, records.get(keys[SCAN], []))
     return FlightLog(
         path=path,
         scenario=scenario,
@@ -383,4 +394,10 @@ def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -
         plan_status=tuple(p.status for p in plans),
         plan_cycle=np.array([p.cycle_time for p in plans]),
         plan_paths=tuple(p.positions for p in plans),
+        plan_tracks=tuple(
+            np.column_stack((p.tracks.positions.reshape(-1, 2), p.tracks.radii)) for p in plans
+        ),
+        scan_t=np.array([s.stamp for s in sweeps]),
+        scan_origin=np.array([s.origin for s in sweeps]).reshape(-1, 2),
+        scan_endpoints=tuple(s.endpoints() for s in sweeps),
     )

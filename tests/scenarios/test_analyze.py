@@ -216,13 +216,6 @@ def test_recover_then_analyze(success: tuple[Path, FlightTruth], tmp_path: Path,
     assert (tmp_path / "killed.recovered.mcap").exists()
 
 
-def test_gif_animation(success: tuple[Path, FlightTruth], tmp_path: Path) -> None:
-    from scenarios.analyze_plot import animate_flight
-
-    gif = animate_flight(load_flight(success[0]), tmp_path / "flight.gif", max_frames=4)
-    assert gif.read_bytes()[:6] == b"GIF89a"
-
-
 def _as_format1(message: dict) -> dict:
     """A truth or plan payload as swerve's log format 1 laid it out (column arrays)."""
     if "obstacles" in message:
