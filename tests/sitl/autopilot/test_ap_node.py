@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 from ap_harness import Harness
 from pymavlink.dialects.v20 import common as mavlink
@@ -32,9 +33,14 @@ def test_collisions_listeners_crash_and_reset() -> None:
     infos: list[StepInfo] = []
     node.add_step_listener(infos.append)
     try:
-        node.run(duration=0.02)
+        deadline = time.monotonic() + 10.0  # past BOOT_TIME, however loaded the machine
+        while node.sim.time <= 0.5 and time.monotonic() < deadline:
+            node.run(duration=0.02)
         assert node.sim.time > 0.5 and node.autopilot.commander.arm().code == 0
-        node.run(duration=0.15)  # 6 s of simulation time
+        start = node.sim.time
+        deadline = time.monotonic() + 15.0
+        while node.sim.time < start + 6.0 and time.monotonic() < deadline:
+            node.run(duration=0.05)  # 6 s of simulation time
         assert node.stats.collisions >= 1
         assert node.autopilot.commander.crashed
         assert node.autopilot.commander.arm().code == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
