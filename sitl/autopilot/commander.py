@@ -317,7 +317,8 @@ class Commander:
         if self.mode == modes.TAKEOFF and not self._took_off:
             return  # spooling up for a takeoff
         if timeout > 0 and self.now - self._disarm_timer_from >= timeout:
-            self.disarm(reason="auto disarm" if self._took_off else "auto preflight disarm")
+            # PX4's arm_disarm_reason_str: "Disarmed by landing" / "... auto preflight disarming"
+            self.disarm(reason="landing" if self._took_off else "auto preflight disarming")
 
     def _fly(self, state: VehicleState, dt: float) -> Setpoint | None:
         mode = self.mode
@@ -400,6 +401,7 @@ class Commander:
 
 def _failsafe_mode(action: FailsafeAction, user: FlightMode) -> FlightMode:
     return {
+        FailsafeAction.POSCTL: modes.POSCTL,
         FailsafeAction.HOLD: modes.LOITER,
         FailsafeAction.RTL: modes.RTL,
         FailsafeAction.LAND: modes.LAND,

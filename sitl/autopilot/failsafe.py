@@ -1,7 +1,8 @@
 """Failsafe triggers and actions, as PX4's commander maps COM_OBL_RC_ACT and NAV_DLL_ACT.
 
-There is no RC on a simulated vehicle, so every action that falls back to a manual mode
-(position, altitude, manual) becomes PX4's no-RC fallback: an emergency descent and landing.
+COM_OBL_RC_ACT 0 (PX4's default) falls back to POSCTL, as PX4 does: the vehicle holds its
+position until the operator's sticks (MANUAL_CONTROL) or a mode command take over. swerve
+flies no altitude or stabilized mode, so 1 and 2 fall back to POSCTL too.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from enum import Enum
 
 class FailsafeAction(Enum):
     NONE = "none"
+    POSCTL = "posctl"
     HOLD = "hold"
     RTL = "rtl"
     LAND = "land"
@@ -20,15 +22,18 @@ class FailsafeAction(Enum):
 
 
 def offboard_loss_action(com_obl_rc_act: int) -> FailsafeAction:
-    """COM_OBL_RC_ACT: 0 position, 1 altitude, 2 manual (all need RC), 3 RTL, 4 land, 5 hold,
-    6 terminate, 7 disarm."""
+    """COM_OBL_RC_ACT: 0 position, 1 altitude, 2 stabilized (all POSCTL here), 3 RTL, 4 land,
+    5 hold, 6 terminate, 7 disarm."""
     return {
+        0: FailsafeAction.POSCTL,
+        1: FailsafeAction.POSCTL,
+        2: FailsafeAction.POSCTL,
         3: FailsafeAction.RTL,
         4: FailsafeAction.LAND,
         5: FailsafeAction.HOLD,
         6: FailsafeAction.TERMINATE,
         7: FailsafeAction.DISARM,
-    }.get(com_obl_rc_act, FailsafeAction.LAND)
+    }.get(com_obl_rc_act, FailsafeAction.POSCTL)
 
 
 def datalink_loss_action(nav_dll_act: int) -> FailsafeAction:

@@ -147,15 +147,15 @@ def test_offboard_loss_failsafe_timeline(sitl: SitlProcess) -> None:
     # COM_OF_LOSS_T = 1 s of simulation time, plus at most a control period and a stream
     # period (the exact bound is checked in process).
     assert failsafe_at - lo >= 1000 - 30 and failsafe_at - hi <= 1000 + 100 + 60
-    assert wait_mode(m, "LAND", 1.0)
-    # Emergency descent at MPC_LAND_SPEED, then landing and auto-disarm.
+    assert wait_mode(m, "POSCTL", 1.0)  # COM_OBL_RC_ACT 0, as PX4
+    # POSCTL without sticks holds; the operator lands: descent at MPC_LAND_SPEED, touchdown
+    # and PX4's "Disarmed by landing".
+    assert command(m, mav.MAV_CMD_NAV_LAND) == mav.MAV_RESULT_ACCEPTED
     start = m.messages["ATTITUDE"].time_boot_ms
     lpn = recv(m, "LOCAL_POSITION_NED", 3.0, lambda p: p.time_boot_ms > start + 1500)
     assert lpn is not None and lpn.vz == pytest.approx(0.7, abs=0.1)
-    disarmed = recv(
-        m, "HEARTBEAT", 15.0 / SPEED + 2, lambda h: not h.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
-    )
-    assert disarmed is not None
+    text = recv(m, "STATUSTEXT", 15.0 / SPEED + 2, lambda s: s.text.startswith("Disarmed"))
+    assert text is not None and text.text == "Disarmed by landing"
     m.close()
 
 

@@ -120,15 +120,30 @@ def test_mpc_xy_vel_max_caps_offboard_speed(harness: Harness) -> None:
     assert abs(math.hypot(*h.state.velocity[:2]) - 1.5) < 0.1
 
 
-def test_offboard_loss_failsafe_lands_in_time(harness: Harness) -> None:
+def test_offboard_loss_falls_back_to_posctl_like_px4(harness: Harness) -> None:
     h = harness
     _offboard(h)
     last = h.now
     assert h.run(3.0, until=lambda: h.ap.commander.failsafe is not None)
     assert 1.0 < h.now - last <= 1.0 + 0.1 + 0.03  # COM_OF_LOSS_T + a control period
     assert any(t.startswith("Failsafe activated") for t in h.texts)
-    assert h.ap.commander.mode == modes.LAND  # PX4's default with no RC: descend and land
-    assert h.run(15.0, until=lambda: not h.ap.commander.armed)
+    assert h.ap.commander.mode == modes.POSCTL  # COM_OBL_RC_ACT 0: Position mode
+    held = h.state.position
+    h.run(3.0)  # no sticks: the position is held
+    assert math.dist(h.state.position, held) < 0.3 and h.ap.commander.armed
+    assert h.command(mavlink.MAV_CMD_NAV_LAND) == ACCEPTED  # the operator takes over
+    assert h.run(20.0, until=lambda: not h.ap.commander.armed)
+    assert "Disarmed by landing" in h.texts  # PX4's words
+
+
+def test_offboard_loss_with_com_obl_rc_act_4_lands_and_disarms(harness: Harness) -> None:
+    h = harness
+    assert h.ap.params.set("COM_OBL_RC_ACT", 4)
+    _offboard(h)
+    assert h.run(3.0, until=lambda: h.ap.commander.failsafe is not None)
+    assert h.ap.commander.mode == modes.LAND
+    assert h.run(20.0, until=lambda: not h.ap.commander.armed)
+    assert "Disarmed by landing" in h.texts
     assert h.ap.commander.mode == modes.OFFBOARD  # PX4 shows OFFBOARD again after disarm
 
 
