@@ -6,13 +6,14 @@ minute), with the time of each metric per map.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
 import numpy as np
 
 from benchmarks.timing import summary_ms
-from scenarios.datasets import expand_maps, load_dataset
+from scenarios.datasets import expand_maps, grid3x3, load_dataset
 from scenarios.evaluation import noise_ceiling
 from scenarios.metrics import reference
 from scenarios.metrics.base import MapView
@@ -61,6 +62,33 @@ def _compare_profiles(maps, default: np.ndarray) -> None:
               f"(mean |.| {np.mean(np.abs(rel)) * 100:.1f} %)")  # fmt: skip
 
 
+def _compare_draws(maps) -> None:
+    """per_trial: how far the maps the trials fly are from the map the metric measures."""
+    from scipy.stats import spearmanr
+
+    from sitl.obstacles import generate_obstacles
+
+    starts = sorted({pair.start for pair in grid3x3((50.0, 50.0))})
+    shared, measured, flown = [], [], []
+    for spec in maps:
+        base = generate_obstacles(spec.scenario)
+        measured.append(reference.reference_survivability(MapView(spec.scenario, base)))
+        values = []
+        for start in starts:
+            vehicle = dataclasses.replace(spec.scenario.vehicle, start=start)
+            scenario = dataclasses.replace(spec.scenario, vehicle=vehicle)
+            state = generate_obstacles(scenario)
+            shared.append(np.mean(np.all(np.isclose(state.positions, base.positions), axis=1)))
+            values.append(reference.reference_survivability(MapView(scenario, state)))
+        flown.append(np.mean([v.survivability_s for v in values]))
+    m = np.array([v.survivability_s for v in measured])
+    f = np.array(flown)
+    print(f"per_trial draws from the 9 starts: {np.mean(shared) * 100:.0f} % of obstacles as on "
+          f"the (5, 5) map the metric measures; reference survivability there vs the mean over "
+          f"the starts' maps: mean |.| {np.mean(np.abs(m - f) / f) * 100:.1f} %, "
+          f"SRCC {spearmanr(m, f).statistic:.4f}")  # fmt: skip
+
+
 def main() -> None:
     maps = expand_maps(load_dataset(DATASET1))
     pool = [(m, MapView(m.scenario).initial) for m in maps[::5]]  # 108 maps, every setting
@@ -87,6 +115,7 @@ def main() -> None:
     s = table.column("survivability")
     print(f"survivability range {s.min():.2f} .. {s.max():.2f} s (paper: 1.73 .. 10.64 s)")
     _compare_profiles(maps, s)
+    _compare_draws(maps)
     print("fit on the settings:", _linear_fit(maps, s))
     print("  (paper: D ~ -6.01 + 0.226 N + 2.65 r + 1.10 v, R^2 0.95)")
     # If success probability were exactly a logistic of survivability (three planners of
