@@ -17,16 +17,17 @@ from typing import Literal
 
 import numpy as np
 
+from autonomy.profile import Profile
 from autonomy.stack import AvoidanceStack, Command, Estimate, stack_config
 from bridge.scenario import Scenario
 from sitl.control import Setpoint
+from sitl.kinematic import make_vehicle
 from sitl.params import McParams
 from sitl.sensor import RaySensor
-from sitl.vehicle import Vehicle
 from sitl.world import World
 
 Outcome = Literal["success", "static_collision", "dynamic_collision", "deadlock", "timeout"]
-VehicleModel = Literal["physics", "kinematic"]
+VehicleModel = Literal["px4", "kinematic", "physics"]  # physics: the old name of px4
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,28 +47,21 @@ class FlightResult:
         )
 
 
-class _Kinematic:
-    """A vehicle that lands exactly on the commanded trajectory (for quick, large tables)."""
+class _Body:
+    """The scenario's vehicle (`vehicle.model`), flown by the offboard setpoints `swerve fly`
+    sends: the plan's state in local NED, now for the PX4-like vehicle (its controller
+    extrapolates it over the cycle), at the end of the cycle for the kinematic one."""
 
-    def __init__(self, start: np.ndarray, yaw: float) -> None:
-        self.p, self.v, self.a, self.yaw = start.copy(), np.zeros(2), np.zeros(2), yaw
-
-    def estimate(self, t: float) -> Estimate:
-        return Estimate(t, self.p, self.v, self.a, self.yaw)
-
-    def fly(self, command: Command, t: float, dt: float) -> None:
-        self.p, self.v, self.a = command.setpoint(t + dt)
-        self.yaw = command.yaw
-
-
-class _Physics:
-    """The sitl multirotor and its PX4-like controller, flown by offboard setpoints."""
-
-    def __init__(self, scenario: Scenario, start: np.ndarray, yaw: float) -> None:
+    def __init__(self, scenario: Scenario, model: str, start: np.ndarray, yaw: float) -> None:
         self.start, self.altitude = start, scenario.vehicle.altitude
-        self.vehicle = Vehicle(
-            mc=_mc_params(scenario), position=(0.0, 0.0, -self.altitude), yaw=yaw
+        self.vehicle = make_vehicle(
+            model,
+            mc=_mc_params(scenario),
+            position=(0.0, 0.0, -self.altitude),
+            yaw=yaw,
+            period=scenario.run.dt,
         )
+        self.lead = scenario.run.dt if model == "kinematic" else 0.0  # as setpoint_lead
         self.vehicle.arm()
 
     def estimate(self, t: float) -> Estimate:
@@ -81,8 +75,7 @@ class _Physics:
         )
 
     def fly(self, command: Command, t: float, dt: float) -> None:
-        # The plan's state now, in local NED: the controller extrapolates it over the cycle.
-        p, v, a = command.setpoint(t)
+        p, v, a = command.setpoint(t + self.lead)
         north_east = p - self.start
         setpoint = Setpoint(
             position=(north_east[0], north_east[1], -self.altitude),
@@ -108,11 +101,13 @@ def run_closed_loop(
     scenario: Scenario,
     planner: str | None = None,
     gaze: str | None = None,
-    vehicle: VehicleModel = "physics",
+    vehicle: VehicleModel | None = None,
     stack: AvoidanceStack | None = None,
+    profile: Profile | None = None,
 ) -> FlightResult:
-    """Fly one scenario; `planner`/`gaze` override the scenario's autonomy section."""
-    stack = stack or AvoidanceStack(stack_config(scenario, planner, gaze))
+    """Fly one scenario; `planner`/`gaze` override the scenario's autonomy section, and
+    `vehicle` its `vehicle.model`, `profile` its `autonomy.profile`."""
+    stack = stack or AvoidanceStack(stack_config(scenario, planner, gaze, profile))
     world = World(scenario)
     sensor = RaySensor(dataclasses.replace(scenario.sensor, fov_deg=stack.sensor_fov_deg))
     rng = np.random.default_rng(scenario.seed)
@@ -120,7 +115,8 @@ def run_closed_loop(
     start = np.asarray(scenario.vehicle.start, dtype=np.float64)
     goal = np.asarray(scenario.vehicle.goal, dtype=np.float64)
     yaw0 = math.atan2(goal[1] - start[1], goal[0] - start[0])
-    body = _Physics(scenario, start, yaw0) if vehicle == "physics" else _Kinematic(start, yaw0)
+    model = scenario.vehicle.model if vehicle is None else vehicle
+    body = _Body(scenario, "px4" if model == "physics" else model, start, yaw0)
     rows: list[tuple[float, float, float, float]] = []  # t, x, y, yaw
     outcome: Outcome = "timeout"
     min_gap, no_plan = np.inf, 0

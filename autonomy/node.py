@@ -497,7 +497,10 @@ class StackBrain(Brain):
         session=None,
         vehicle: str = "v0",
     ) -> None:
+        from autonomy.stack import setpoint_lead
+
         self.scenario, self.planner, self.gaze = scenario, planner, gaze
+        self.lead = setpoint_lead(scenario)  # the plan's state at the end of the period?
         self.start = np.asarray(scenario.vehicle.start, dtype=np.float64)
         self.goal_map = self.start + np.asarray(goal, dtype=np.float64)
         self.stack = None
@@ -558,7 +561,7 @@ class StackBrain(Brain):
         command = self.command
         if command is None:
             return None
-        p, v, a = command.setpoint(t)
+        p, v, a = command.setpoint(t + self.lead)
         n, e = p - self.start
         return Decision(
             (float(n), float(e)),

@@ -23,6 +23,7 @@ from autonomy.planners.base import (
     Trajectory,
     make_planner,
 )
+from autonomy.profile import SWERVE, Profile, planner_options, profile_named
 from bridge.scenario import Scenario
 from bridge.schemas.perception import Detection, Detections, Scan
 
@@ -42,6 +43,7 @@ class StackConfig:
     # so replanning does not feed the controller's lag back into the plan.
     max_tracking_error: float = 1.0  # m
     max_velocity_error: float = 1.5  # m/s
+    profile: Profile = SWERVE  # where the planners follow the reference code (profile.py)
 
     @classmethod
     def for_vehicle(
@@ -59,13 +61,22 @@ class StackConfig:
         fov_deg: float = 90.0,
         sensor_range: float = 8.0,
         dt: float = 0.1,
+        profile: Profile = SWERVE,
     ) -> StackConfig:
         """The configuration from the handful of numbers a scenario or a vehicle gives."""
         return cls(
+            profile=profile,
             goal=(float(goal[0]), float(goal[1])),
             planner=planner,
             gaze=gaze,
-            limits=PlannerLimits(v_max=max_speed, a_max=max_accel, radius=radius, dt=dt),
+            limits=PlannerLimits(
+                v_max=max_speed,
+                a_max=max_accel,
+                radius=radius,
+                dt=dt,
+                rest_speed=profile.rest_speed,
+                deadlock_counts=profile.deadlock_counts,
+            ),
             gaze_limits=GazeLimits(max_yaw_rate, fov_deg, sensor_range, dt),
             grid=GridConfig(size=map_size, resolution=resolution),
             tracker=TrackerConfig(map_size=map_size),
@@ -113,7 +124,9 @@ class AvoidanceStack:
         self.config = config
         self.grid = OccupancyGrid(config.grid)
         self.tracker = Tracker(config.tracker)
-        self.planner = planner or make_planner(config.planner, config.limits)
+        self.planner = planner or make_planner(
+            config.planner, config.limits, **planner_options(config.profile, config.planner)
+        )
         self.gaze = gaze or make_gaze(config.gaze, config.gaze_limits)
         self.goal = np.asarray(config.goal, dtype=np.float64)
         self._last: Trajectory | None = None
@@ -213,10 +226,21 @@ class AvoidanceStack:
         return self.tracker.update(Detections(stamp=time), time)
 
 
-def stack_config(scenario: Scenario, planner: str | None, gaze: str | None) -> StackConfig:
-    """The stack configuration a scenario implies (its planner pair unless overridden)."""
+def setpoint_lead(scenario: Scenario) -> float:
+    """How far ahead of the telemetry's time the setpoint samples the plan: a kinematic
+    vehicle is at its trajectory setpoint at the end of the control period (as the paper's
+    MAV takes its plan's next sample), a PX4-like one tracks the setpoint from now on."""
+    return scenario.run.dt if scenario.vehicle.model == "kinematic" else 0.0
+
+
+def stack_config(
+    scenario: Scenario, planner: str | None, gaze: str | None, profile: Profile | None = None
+) -> StackConfig:
+    """The stack configuration a scenario implies (its planner pair and profile unless
+    overridden)."""
     v, s = scenario.vehicle, scenario.sensor
     return StackConfig.for_vehicle(
+        profile=profile or profile_named(scenario.autonomy.profile),
         goal=v.goal,
         planner=planner or scenario.autonomy.planner,
         gaze=gaze or scenario.autonomy.gaze,

@@ -8,7 +8,11 @@ success / dynamic collision / static collision / deadlock / timeout shares per c
 best first, and the success of each combination against obstacle speed.
 
     python -m benchmarks.bench_success [--maps 60] [--trials 4] [--workers 2]
-        [--vehicle physics|kinematic] [--planners ...] [--gazes ...]
+        [--vehicle px4|kinematic] [--profile swerve|reference] [--set KEY=VALUE ...]
+        [--planners ...] [--gazes ...]
+
+`--profile` picks the planner and sensor rules (autonomy/profile.py), and each `--set`
+switches one of its differences alone, e.g. `--profile reference --set local_rules=swerve`.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from autonomy.profile import Profile, parse_setting, profile_named, sensor_rays
+
 OUTCOMES = ("success", "dynamic_collision", "static_collision", "deadlock", "timeout", "error")
 PLANNERS = ("local_primitives", "global_primitives", "mpc")
 GAZES = ("fullrange", "lookahead", "lookgoal", "rotating", "finean", "owl")
@@ -37,6 +43,7 @@ class Job:
     planner: str
     gaze: str
     vehicle: str
+    profile: Profile
 
 
 @dataclass(frozen=True)
@@ -71,15 +78,29 @@ def _fly(jobs: list[Job]) -> list[Row]:
         spec = maps[job.map_index]
         pair, speed = trial_points(dataset, spec)[job.trial]
         trial = Trial(spec.map_id, job.trial, pair.start, pair.goal, speed, job.planner, job.gaze)
-        scenario = trial_scenario(spec, trial)
+        scenario = _with_profile(trial_scenario(spec, trial), spec.scenario, job)
         try:
-            outcome = run_closed_loop(scenario, vehicle=job.vehicle).outcome  # type: ignore[arg-type]
+            outcome = run_closed_loop(scenario, profile=job.profile).outcome
         except Exception as exc:  # a bug in one flight must not lose the table: count it
             print(f"  error in {job}: {exc!r}", file=sys.stderr, flush=True)
             outcome = "error"
         obstacle_speed = dict(spec.setting)["obstacles.random.speed"]
         rows.append(Row(job, float(obstacle_speed), speed, outcome))
     return rows
+
+
+def _with_profile(scenario, base, job: Job):
+    """The trial's scenario on the job's vehicle, with FullRange's rays as its profile says."""
+    import dataclasses
+
+    vehicle = dataclasses.replace(
+        scenario.vehicle, model="px4" if job.vehicle == "physics" else job.vehicle
+    )
+    sensor = scenario.sensor
+    if job.gaze == "fullrange" and base.sensor.fov_deg < 360.0:
+        rays = sensor_rays(job.profile, base.sensor.rays, base.sensor.fov_deg)
+        sensor = dataclasses.replace(sensor, rays=rays)
+    return dataclasses.replace(scenario, vehicle=vehicle, sensor=sensor)
 
 
 def _jobs(args: argparse.Namespace) -> list[Job]:
@@ -92,7 +113,7 @@ def _jobs(args: argparse.Namespace) -> list[Job]:
         for trial in _trial_indices(spec.map_id, total, args.trials):
             for planner in args.planners:
                 for gaze in args.gazes:
-                    jobs.append(Job(index, trial, planner, gaze, args.vehicle))
+                    jobs.append(Job(index, trial, planner, gaze, args.vehicle, args.profile))
     return jobs
 
 
@@ -106,7 +127,8 @@ def _report(rows: list[Row], args: argparse.Namespace, seconds: float) -> None:
     flights = len(rows) // max(len(by_combo), 1)
     print(
         f"Dataset I success table: {args.maps} maps x {args.trials} trials = {flights} flights "
-        f"per combination, {args.vehicle} vehicle, {seconds:.0f} s on {args.workers} workers"
+        f"per combination, {args.vehicle} vehicle, profile {args.profile.name}, "
+        f"{seconds:.0f} s on {args.workers} workers"
     )
     speeds = sorted({r.obstacle_speed for r in rows})
     head = "".join(f"{o[:9]:>10}" for o in OUTCOMES)
@@ -130,10 +152,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--maps", type=int, default=6 if quick else 60)
     parser.add_argument("--trials", type=int, default=1 if quick else 4)
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    parser.add_argument("--vehicle", choices=("physics", "kinematic"), default="physics")
+    parser.add_argument("--vehicle", choices=("px4", "kinematic", "physics"), default="px4")
+    parser.add_argument("--profile", default="swerve", help="swerve or reference")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--planners", nargs="+", default=list(PLANNERS), choices=PLANNERS)
     parser.add_argument("--gazes", nargs="+", default=list(GAZES), choices=GAZES)
     args = parser.parse_args([] if argv is None else argv)
+    args.profile = profile_named(args.profile).with_changes(
+        **dict(parse_setting(item) for item in args.set)
+    )
     jobs = _jobs(args)
     batches = [jobs[i :: args.workers * 4] for i in range(args.workers * 4)]
     start = time.perf_counter()

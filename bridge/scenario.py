@@ -171,6 +171,9 @@ class VehicleConfig:
     max_accel: float = bounded(4.0, gt=0, le=15.0)  # MPC_ACC_HOR_MAX
     max_yaw_rate: float = bounded(1.4, gt=0, le=2 * math.pi)  # MPC_YAWRAUTO_MAX, 360 deg/s
     altitude: float = bounded(3.0, gt=0, le=100.0)
+    # px4: 6-DoF SIH physics under the PX4-like controller; kinematic: flies the trajectory
+    # setpoint exactly, as the paper's reference MAV (sitl/kinematic.py)
+    model: Literal["px4", "kinematic"] = "px4"
 
 
 @dataclass(frozen=True)
@@ -185,6 +188,8 @@ class SensorConfig:
 class AutonomyConfig:
     planner: Literal["global_primitives", "local_primitives", "mpc"] = "local_primitives"
     gaze: Literal["lookahead", "lookgoal", "rotating", "finean", "owl", "fullrange"] = "lookahead"
+    # swerve, or reference: the paper's code's planner and sensor rules (autonomy/profile.py)
+    profile: Literal["swerve", "reference"] = "swerve"
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ _COMMAND_MODULES = (
     "bridge.cli",
     "scenarios.batch_cli",
     "scenarios.metrics_cli",
+    "scenarios.table_cli",
     "scenarios.analyze_cli",
 )
 

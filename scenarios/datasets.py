@@ -441,7 +441,11 @@ def trial_scenario(spec: MapSpec, trial: Trial) -> Scenario:
         vehicle = dataclasses.replace(
             scenario.vehicle, start=trial.start, goal=trial.goal, max_speed=trial.max_speed
         )
-        autonomy = AutonomyConfig(planner=trial.planner, gaze=trial.gaze)  # type: ignore[arg-type]
+        autonomy = dataclasses.replace(
+            scenario.autonomy,
+            planner=trial.planner,  # type: ignore[arg-type]
+            gaze=trial.gaze,  # type: ignore[arg-type]
+        )
         sensor = _sensor_for(trial.gaze, scenario)
         return dataclasses.replace(scenario, vehicle=vehicle, autonomy=autonomy, sensor=sensor)
     except ValueError as exc:  # the trial's start or goal cannot be flown on this map
@@ -452,9 +456,13 @@ def trial_scenario(spec: MapSpec, trial: Trial) -> Scenario:
 
 def _sensor_for(gaze: str, scenario: Scenario) -> SensorConfig:
     """FullRange is the paper's 360-degree reference: the simulated sensor itself sees all
-    around, with the rays spread at the same angular spacing as the limited view."""
+    around, with the rays spread at the same angular spacing as the limited view (or, in
+    the reference profile, the same number of rays spread all around)."""
+    from autonomy.profile import profile_named, sensor_rays
+
     sensor = scenario.sensor
     if gaze != "fullrange" or sensor.fov_deg >= 360.0:
         return sensor
-    rays = min(max(sensor.rays, round(sensor.rays * 360.0 / sensor.fov_deg)), MAX_RAYS)
+    rays = sensor_rays(profile_named(scenario.autonomy.profile), sensor.rays, sensor.fov_deg)
+    rays = min(rays, MAX_RAYS)
     return dataclasses.replace(sensor, fov_deg=360.0, rays=rays)

@@ -14,10 +14,11 @@ import numpy as np
 
 from bridge.scenario import Scenario
 from sitl.control import Setpoint
+from sitl.kinematic import VehicleBody, make_vehicle
 from sitl.motion import ObstacleState
 from sitl.params import McParams, SihParams
 from sitl.sensor import RaySensor, Scan
-from sitl.vehicle import Vehicle, VehicleState
+from sitl.vehicle import VehicleState
 from sitl.world import Collision, World
 
 PHYSICS_HZ = 250
@@ -53,9 +54,21 @@ class VehicleView:
     building the snapshot once per tick keeps high speed factors cheap.
     """
 
-    def __init__(self, vehicle: Vehicle) -> None:
+    def __init__(self, vehicle: VehicleBody) -> None:
         self._vehicle = vehicle
         self._state: VehicleState | None = None
+
+    @property
+    def model(self) -> str:
+        return self._vehicle.model
+
+    def use(self, model: str, period: float) -> None:
+        """Swap in the vehicle of `model` (`vehicle.model`; a kinematic one takes its setpoints
+        at the end of the control `period`), keeping the parameters."""
+        if model != self.model or getattr(self._vehicle, "period", period) != period:
+            rate = self._vehicle.rate_hz
+            self._vehicle = make_vehicle(model, self.sih, self.mc, rate_hz=rate, period=period)
+            self._state = None
 
     @property
     def state(self) -> VehicleState:
@@ -105,7 +118,9 @@ class Simulation:
         mc: McParams | None = None,
     ) -> None:
         self.vehicle = VehicleView(
-            Vehicle(sih or SihParams(), mc or McParams(), rate_hz=PHYSICS_HZ)
+            make_vehicle(
+                scenario.vehicle.model, sih, mc, rate_hz=PHYSICS_HZ, period=scenario.run.dt
+            )
         )
         self.reset(scenario)
 
@@ -114,6 +129,7 @@ class Simulation:
         self.scenario = scenario
         self.world = World(scenario)
         self.sensor = RaySensor(scenario.sensor)
+        self.vehicle.use(scenario.vehicle.model, scenario.run.dt)
         self.vehicle.reset((0.0, 0.0, 0.0), 0.0)
         self.time_us = 0
         self.world_period_us = _world_period_us(scenario.run.dt)

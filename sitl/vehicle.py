@@ -110,6 +110,8 @@ def _tuple(a: np.ndarray) -> tuple[float, ...]:
 class Vehicle:
     """A quadrotor with its controller; motors spin only while armed."""
 
+    model = "px4"  # `vehicle.model` (the other one: sitl.kinematic.KinematicVehicle)
+
     def __init__(
         self,
         sih: SihParams = SihParams(),  # noqa: B008 - frozen, shared safely

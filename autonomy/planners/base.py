@@ -40,6 +40,9 @@ class PlannerLimits:
     margin: float = 0.2  # extra clearance kept to obstacles (m)
     deadlock_replans: int = 10  # failed replans in a row at rest that make a deadlock
     rest_speed: float = 0.2  # "zero velocity" for the deadlock rule (m/s)
+    # which failed replans count toward a deadlock: those at rest, or all in a row (the
+    # reference code's rule; the vehicle must still be at rest when the count is reached)
+    deadlock_counts: Literal["at_rest", "all"] = "at_rest"
 
     def __post_init__(self) -> None:
         if min(self.v_max, self.a_max, self.radius, self.dt) <= 0:
@@ -161,12 +164,14 @@ class Planner(ABC):
             self._failures = 0
             return PlanResult("ok", trajectory, 0, False)
         speed = float(np.linalg.norm(request.velocity))
-        if speed <= self.limits.rest_speed:
+        at_rest = speed <= self.limits.rest_speed
+        if at_rest or self.limits.deadlock_counts == "all":
             self._failures += 1
         fallback = self._fallback(request) or brake_trajectory(
             request.time, request.position, request.velocity, self.limits
         )
-        deadlock = self._failures >= self.limits.deadlock_replans
+        counted_at_rest = self.limits.deadlock_counts == "at_rest"
+        deadlock = self._failures >= self.limits.deadlock_replans and (at_rest or counted_at_rest)
         return PlanResult("no_plan", fallback, self._failures, deadlock)
 
 
@@ -186,7 +191,7 @@ def available() -> list[str]:
     """Planner names: every module of this package except the shared ones."""
     import autonomy.planners as package
 
-    shared = {"base", "collision", "escape", "min_jerk"}
+    shared = {"base", "collision", "escape", "min_jerk", "reference"}
     return sorted(m.name for m in pkgutil.iter_modules(package.__path__) if m.name not in shared)
 
 

@@ -22,6 +22,11 @@ import numpy as np
 from autonomy.planners.base import Planner, PlannerLimits, PlanRequest, Trajectory, register
 from autonomy.planners.collision import unsafe_samples
 from autonomy.planners.escape import EscapeConfig, choose_escape
+from autonomy.planners.reference import (
+    global_accelerations,
+    global_heuristic,
+    unsafe_five_points,
+)
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,10 @@ class GlobalPrimitivesConfig:
     # With no safe primitive from the current state: fly a checked escape manoeuvre (still
     # reported as no plan) instead of braking into a closing obstacle. None: brake.
     escape: EscapeConfig | None = field(default_factory=EscapeConfig)
+    # "reference": the paper's code's lattice (per-axis arange accelerations), node cost and
+    # heuristic, five-point check, goal test at primitive ends, and a search that fails
+    # rather than return a partial path; no escape (autonomy/planners/reference.py).
+    rules: Literal["swerve", "reference"] = "swerve"
 
 
 def min_time_heuristic(dp: np.ndarray, v: np.ndarray, rho: float) -> np.ndarray:
@@ -77,6 +86,9 @@ class GlobalPrimitives(Planner):
         unit = np.column_stack((np.cos(theta), np.sin(theta)))
         rings = [f * limits.a_max * unit for f in cfg.accel_fractions]
         self._accels = np.vstack([np.zeros((1, 2)), *rings])
+        self._reference = cfg.rules == "reference"
+        if self._reference:
+            self._accels = global_accelerations(limits.a_max, limits.v_max)
         k = max(round(self.config.duration / limits.dt), 1)
         self._tau = limits.dt * np.arange(1, k + 1)  # sample times within a primitive
         self._current: Trajectory | None = None
@@ -89,6 +101,8 @@ class GlobalPrimitives(Planner):
 
     def _heuristic(self, p: np.ndarray, v: np.ndarray, target: np.ndarray) -> np.ndarray:
         dp = target - p
+        if self._reference:
+            return global_heuristic(p, v, target)
         if self.config.heuristic == "reference":
             return 0.5 * np.linalg.norm(dp, axis=1) + 0.1 * np.linalg.norm(v, axis=1)
         return min_time_heuristic(dp, v, self.config.time_weight)
@@ -111,7 +125,7 @@ class GlobalPrimitives(Planner):
             rest.positions[None],
             rest.times,
             lim.radius,
-            lim.margin,
+            0.0 if self._reference else lim.margin,  # the code's replan check: r + r_obs
             self.config.check_horizon,
         )
         return None if unsafe.any() else rest
@@ -124,7 +138,7 @@ class GlobalPrimitives(Planner):
         return self._current
 
     def _fallback(self, req: PlanRequest) -> Trajectory | None:
-        if self.config.escape is None:
+        if self.config.escape is None or self._reference:
             return None
         choice = choose_escape(req, self.limits, self.config.escape)
         return choice.safe or choice.widest
@@ -139,10 +153,12 @@ class GlobalPrimitives(Planner):
         best, best_h = -1, np.inf
         self.expansions = 0
         edge_cost = (np.einsum("ai,ai->a", acc, acc) + cfg.time_weight) * cfg.duration
+        if self._reference:
+            edge_cost = np.einsum("ai,ai->a", acc, acc) + cfg.time_weight
         while open_list and self.expansions < cfg.max_expansions:
             _, index = heapq.heappop(open_list)
             node = nodes[index]
-            key = tuple(np.round(np.r_[node.p, node.v] / cfg.state_cell).astype(int))
+            key = self._key(node)
             if key in closed:
                 continue
             closed.add(key)
@@ -155,9 +171,17 @@ class GlobalPrimitives(Planner):
             if not ok.any():
                 continue
             pts, a_ok, cost_ok = pts[ok], acc[ok], edge_cost[ok]
-            unsafe = unsafe_samples(req.grid, req.tracks, pts, node.t + tau, lim.radius, lim.margin)
-            # A sample inside the goal region ends the path there, if it is safe up to it.
+            if self._reference:
+                unsafe = unsafe_five_points(req.grid, req.tracks, pts, node.t + tau, lim.radius)
+            else:
+                unsafe = unsafe_samples(
+                    req.grid, req.tracks, pts, node.t + tau, lim.radius, lim.margin
+                )
+            # A sample inside the goal region ends the path there, if it is safe up to it
+            # (the reference code tests primitive ends only).
             near = np.linalg.norm(pts - req.target, axis=2) <= cfg.goal_tolerance
+            if self._reference:
+                near[:, :-1] = False
             first_unsafe = np.where(unsafe.any(axis=1), unsafe.argmax(axis=1), len(tau))
             first_goal = np.where(near.any(axis=1), near.argmax(axis=1), len(tau))
             for c in np.nonzero(first_goal < first_unsafe)[0]:
@@ -187,10 +211,19 @@ class GlobalPrimitives(Planner):
                 heapq.heappush(open_list, (child.g + float(h[j]), len(nodes) - 1))
                 if h[j] < best_h:
                     best, best_h = len(nodes) - 1, float(h[j])
-        if best < 0:
+        if best < 0 or self._reference:
             return None
         self._reaches_goal = False
         return self._trajectory(nodes, best, req)
+
+    def _key(self, node: _Node) -> tuple[int, ...]:
+        """Closed-list cell: `state_cell` in position and velocity, or the reference code's
+        1 m positions and 0.1 m/s velocities."""
+        if self._reference:
+            i, j = np.floor(node.p).astype(int)
+            u, w = np.round(10.0 * node.v).astype(int)
+            return (int(i), int(j), int(u), int(w))
+        return tuple(np.round(np.r_[node.p, node.v] / self.config.state_cell).astype(int))
 
     def _trajectory(self, nodes: list[_Node], leaf: int, req: PlanRequest) -> Trajectory:
         """Samples at dt along the chain of primitives from the root to `leaf`."""

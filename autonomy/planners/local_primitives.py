@@ -24,6 +24,7 @@ from autonomy.planners.base import Planner, PlannerLimits, PlanRequest, Trajecto
 from autonomy.planners.collision import dynamic_gaps, static_hits
 from autonomy.planners.escape import EscapeConfig, choose_escape
 from autonomy.planners.min_jerk import peak_norms, quintic_coefficients, sample_segments
+from autonomy.planners.reference import local_segments, unsafe_five_points
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,9 @@ class LocalPrimitivesConfig:
     escape_durations: tuple[float, ...] = (0.6, 1.2)
     fallback: Literal["widest", "latest"] = "widest"
     accel_tolerance: float = 1.3
+    # "reference": the paper's code's segments, order and check instead of all of the above
+    # (autonomy/planners/reference.py); no escapes, brake on failure.
+    rules: Literal["swerve", "reference"] = "swerve"
 
 
 @register("local_primitives")
@@ -159,8 +163,10 @@ class LocalPrimitives(Planner):
         to a track, and then confirmed at full resolution in rank order.
         """
         cfg, lim = self.config, self.limits
-        pf, vf, duration, cost = self._candidates(req)
         self._evasive = self._escape_choice = None
+        if cfg.rules == "reference":
+            return self._plan_reference(req)
+        pf, vf, duration, cost = self._candidates(req)
         t, p, v, a = self._sample(req, pf, vf, duration, cfg.coarse_stride)
         first, gap, static_ok = self._check(req, t, p, v, a)
         passed = first == len(t) - 1
@@ -185,6 +191,19 @@ class LocalPrimitives(Planner):
                 _, p, v, a = self._sample(req, pf[c : c + 1], vf[c : c + 1], duration[c : c + 1])
                 self._evasive = Trajectory(req.time, lim.dt, p[0], v[0], a[0])
         return None
+
+    def _plan_reference(self, req: PlanRequest) -> Trajectory | None:
+        """The first heading, in goal-angle order, whose segment passes the five-point check."""
+        lim = self.limits
+        t, p, v, a = local_segments(
+            req.position, req.velocity, req.acceleration, req.target, lim.v_max, lim.dt
+        )
+        unsafe = unsafe_five_points(req.grid, req.tracks, p[:, 1:], req.time + t[1:], lim.radius)
+        ok = np.flatnonzero(~unsafe.any(axis=1))
+        if not ok.size:
+            return None
+        c = int(ok[0])
+        return Trajectory(req.time, lim.dt, p[c], v[c], a[c])
 
     def _escape(
         self, req: PlanRequest, gap: np.ndarray, static_ok: np.ndarray, first: np.ndarray

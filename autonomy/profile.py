@@ -1,0 +1,119 @@
+"""Behaviour profiles: every place where swerve's planners and sensor differ from the paper's
+reference code, named once.
+
+`autonomy.profile` in a scenario (and `--profile` on `swerve fly`) picks one: `swerve` (the
+default) or `reference` (what the public experiment code does; `autonomy/planners/reference.py`
+restates its rules). Each field is one difference and can be switched alone
+(`Profile.with_changes`), which is how each one's effect on the success table is measured
+(`python -m benchmarks.bench_success --profile reference --set local_rules=swerve`).
+
+Where both already agree nothing is switched: new tracks start at zero velocity with
+covariance diag(1, 1, 10, 10); the obstacle outcome is checked at every 0.1 s step in the
+in-process loop (`swerve sitl` checks contacts at 50 Hz).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Literal
+
+from bridge.errors import SwerveError
+
+Rules = Literal["swerve", "reference"]
+
+
+@dataclass(frozen=True)
+class Profile:
+    name: str = "swerve"
+    # FullRange's 360-degree sensor: the same angular spacing as the limited view (200 rays
+    # for 50 over 90 degrees: "spacing") or the same 50 rays spread over 360 ("count").
+    fullrange_rays: Literal["spacing", "count"] = "spacing"
+    # The deadlock rule: this many failed plans in a row (counted at rest only, or every
+    # failure), with the vehicle slower than `rest_speed` (m/s; 1e-6: exactly at rest).
+    deadlock_counts: Literal["at_rest", "all"] = "at_rest"
+    rest_speed: float = 0.2
+    # Local primitives: swerve's ranked, limit- and tail-checked segments with escapes, or
+    # the reference's goal-angle order, fixed 1.2 * 3 m / v_max segments ending at v_max / 2,
+    # five-point check, brake on failure.
+    local_rules: Rules = "swerve"
+    # Global primitives: swerve's polar acceleration set, min-time heuristic, partial paths
+    # and escapes, or the reference's per-axis arange set, pixel heuristic, failing search
+    # and five-point check.
+    global_rules: Rules = "swerve"
+
+    def with_changes(self, **changes: object) -> Profile:
+        """This profile with some differences switched (named `name+key=value,...`)."""
+        unknown = sorted(set(changes) - {f.name for f in dataclasses.fields(self)} - {"name"})
+        if unknown:
+            raise SwerveError(f"profile: unknown setting {unknown[0]!r} (known: {_keys()})")
+        tag = ",".join(f"{k}={v}" for k, v in changes.items())
+        out = dataclasses.replace(self, **changes)  # type: ignore[arg-type]
+        return dataclasses.replace(out, name=f"{self.name}+{tag}") if tag else out
+
+
+SWERVE = Profile()
+REFERENCE = Profile(
+    name="reference",
+    fullrange_rays="count",
+    deadlock_counts="all",
+    rest_speed=1e-6,
+    local_rules="reference",
+    global_rules="reference",
+)
+PROFILES = {p.name: p for p in (SWERVE, REFERENCE)}
+NAMES = tuple(PROFILES)
+
+
+def _keys() -> str:
+    return ", ".join(f.name for f in dataclasses.fields(Profile) if f.name != "name")
+
+
+def profile_named(name: str) -> Profile:
+    """The profile called `name`; a one-line error naming the known ones otherwise."""
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise SwerveError(
+            f"autonomy.profile: unknown profile {name!r} (known: {', '.join(NAMES)})"
+        ) from None
+
+
+def planner_options(profile: Profile, planner: str) -> dict[str, object]:
+    """Keyword options for `make_planner(planner, ...)` that carry the profile's rules."""
+    if planner == "local_primitives" and profile.local_rules != "swerve":
+        from autonomy.planners.local_primitives import LocalPrimitivesConfig
+
+        return {"config": LocalPrimitivesConfig(rules=profile.local_rules)}
+    if planner == "global_primitives" and profile.global_rules != "swerve":
+        from autonomy.planners.global_primitives import GlobalPrimitivesConfig
+
+        return {"config": GlobalPrimitivesConfig(rules=profile.global_rules, escape=None)}
+    return {}
+
+
+def sensor_rays(profile: Profile, rays: int, fov_deg: float) -> int:
+    """Rays of FullRange's 360-degree sensor, given the limited view's `rays` over `fov_deg`."""
+    if profile.fullrange_rays == "count" or fov_deg >= 360.0:
+        return rays
+    return max(rays, round(rays * 360.0 / fov_deg))
+
+
+def parse_setting(text: str) -> tuple[str, object]:
+    """`key=value` (as `--set` gives it) with the value typed as the field is."""
+    key, sep, raw = text.partition("=")
+    fields = {f.name: f for f in dataclasses.fields(Profile)}
+    if not sep or key not in fields or key == "name":
+        raise SwerveError(f"profile: expected key=value with key one of {_keys()}, got {text!r}")
+    default = getattr(SWERVE, key)
+    if isinstance(default, float):
+        try:
+            return key, float(raw)
+        except ValueError:
+            raise SwerveError(f"profile: {key}: expected a number, got {raw!r}") from None
+    choices = {getattr(p, key) for p in PROFILES.values()}
+    if raw not in choices:
+        raise SwerveError(
+            f"profile: {key}: expected one of {', '.join(sorted(choices))}, got {raw!r}"
+        )
+    return key, raw
