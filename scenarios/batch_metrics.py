@@ -17,7 +17,15 @@ import numpy as np
 
 from bridge.errors import SwerveError
 from scenarios import plots, report
-from scenarios.datasets import Dataset, combination_label, expand_maps, load_dataset
+from scenarios.datasets import (
+    Dataset,
+    MapSpec,
+    Trial,
+    combination_label,
+    expand_maps,
+    load_dataset,
+    obstacle_origin,
+)
 from scenarios.evaluation import (
     fit_success_curve,
     normalised_difficulty,
@@ -75,6 +83,7 @@ def run_metrics(options: MetricsOptions) -> str:
         raise SwerveError(
             f"{directory / CSV_NAME}: map_id: not in {dataset_path.name}, got {unknown[0]}"
         )
+    _check_draws(rows, known, directory / CSV_NAME)
     specs = [known[int(m)] for m in table.map_ids]
     metrics = compute_map_metrics(
         specs,
@@ -136,6 +145,38 @@ def run_metrics(options: MetricsOptions) -> str:
         )
         text += ["", f"plots in {directory / 'plots'}"]
     return "\n".join(text)
+
+
+def _check_draws(rows: list[FlightRow], known: dict[int, MapSpec], where: Path) -> None:
+    """Every flight flew the obstacles the dataset file says its map's trials fly.
+
+    A row names its draw (obstacle_seed, obstacle_start); one from another dataset or
+    draw mode would be scored against obstacles it never met. Rows written before those
+    columns (seed -1) are taken as they are.
+    """
+    for row in rows:
+        spec = known.get(row.map_id)
+        if spec is None or row.obstacle_seed < 0:
+            continue
+        start = _point(row.start)
+        trial = Trial(row.map_id, row.trial, start, _point(row.goal), row.max_speed,
+                      row.planner, row.gaze)  # fmt: skip
+        seed, origin = obstacle_origin(spec, trial)
+        if (row.obstacle_seed, _point(row.obstacle_start)) != (seed, origin):
+            raise SwerveError(
+                f"{where}: map {row.map_id} trial {row.trial}: obstacles drawn with seed "
+                f"{row.obstacle_seed} from {row.obstacle_start}, but the dataset draws them "
+                f"with seed {seed} from {origin[0]:g},{origin[1]:g} (trials.draw: "
+                f"{spec.draw})"
+            )
+
+
+def _point(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise SwerveError(f"flights.csv: expected a point 'x,y', got {text!r}") from None
+    return (x, y)
 
 
 def _dataset_file(directory: Path) -> Path:

@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from scenarios.cli import main
-from scenarios.datasets import expand_maps, expand_trials, load_dataset
+from scenarios.datasets import expand_maps, expand_trials, load_dataset, obstacle_origin
 from scenarios.metrics.base import MapView
 from scenarios.metrics.survivability import survivability
 from scenarios.runner.store import FlightRow, write_csv_atomic
@@ -29,8 +29,9 @@ DATASET = {
 }
 
 
-def _batch(directory: Path, data: dict) -> None:
-    """A finished batch whose success rate follows survivability (what the paper found)."""
+def _batch(directory: Path, data: dict, draws: bool = False) -> None:
+    """A finished batch whose success rate follows survivability (what the paper found);
+    `draws`: its rows name their obstacle draw, as the runner writes them."""
     directory.mkdir()
     (directory / "dataset.yaml").write_text(yaml.safe_dump(data))
     dataset = load_dataset(directory / "dataset.yaml")
@@ -42,10 +43,12 @@ def _batch(directory: Path, data: dict) -> None:
         bonus = 0.1 if t.planner == "local_primitives" else 0.0
         ok = k < round(6 * min(share[t.map_id] + bonus, 1.0))
         outcome = "success" if ok else "dynamic_collision"
+        seed, origin = obstacle_origin(maps[t.map_id], t) if draws else (-1, (0.0, 0.0))
         rows.append(
             FlightRow(
-                t.map_id, t.trial, t.planner, t.gaze, "4,4", "46,46", t.max_speed,
-                outcome, 20.0, 50.0, 0.3, f"logs/{t.map_id}-{t.trial}.mcap",
+                t.map_id, t.trial, t.planner, t.gaze, f"{t.start[0]:g},{t.start[1]:g}",
+                f"{t.goal[0]:g},{t.goal[1]:g}", t.max_speed, outcome, 20.0, 50.0, 0.3,
+                f"logs/{t.map_id}-{t.trial}.mcap", seed, f"{origin[0]:g},{origin[1]:g}",
             )
         )  # fmt: skip
     write_csv_atomic(directory / "flights.csv", rows)
@@ -150,7 +153,7 @@ def test_metrics_reference_profile_measures_per_trial_maps_as_the_paper(
 
     data = {**DATASET, "trials": {**DATASET["trials"], "draw": "per_trial"}}
     run = tmp_path / "run"
-    _batch(run, data)
+    _batch(run, data, draws=True)
     args = ["metrics", str(run), "--no-plots", "--resamples", "0"]
     assert main([*args, "--profile", "reference"]) == 0
     out = capsys.readouterr().out
@@ -166,3 +169,21 @@ def test_metrics_reference_profile_measures_per_trial_maps_as_the_paper(
     with (run / "maps.csv").open() as handle:
         default = {int(r["map_id"]): float(r["survivability"]) for r in csv.DictReader(handle)}
     assert default != rows
+
+
+def test_metrics_refuses_flights_of_other_obstacles(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    """A row whose recorded draw is not the dataset's: one line, exit 2, nothing written."""
+    run = tmp_path / "run"
+    _batch(run, {**DATASET, "trials": {**DATASET["trials"], "draw": "per_trial"}}, draws=True)
+    path = run / "flights.csv"
+    rows = list(csv.reader(path.open()))
+    rows[3][-1] = "25.5,25.5"  # as if drawn clear of another start
+    with path.open("w", newline="") as handle:
+        csv.writer(handle).writerows(rows)
+    assert main(["metrics", str(run), "--no-plots", "--resamples", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "obstacles drawn with seed" in err and "from 25.5,25.5" in err
+    assert "trials.draw: per_trial" in err
+    assert not (run / "maps.csv").exists()
