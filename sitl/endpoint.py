@@ -7,13 +7,15 @@ fails loudly instead of silently sharing the traffic.
 
 Every datagram is parsed with pymavlink's MAVLink 2 parser on its own: bytes that do not
 make a valid packet (garbage, truncation, bad CRC, unknown ids, bad or missing signature) are
-dropped and counted, never raised.
+dropped and counted, never raised. Under signing (`--signing-key`) a signature is verified
+before its timestamp is trusted, and only signed packets move the link's target.
 """
 
 from __future__ import annotations
 
 import errno
 import hashlib
+import hmac
 import operator
 import socket
 import struct
@@ -37,6 +39,8 @@ MAX_INSTANCES = 250  # system id 1 + instance within MAV_SYS_ID's 1..250
 _MAX_DATAGRAM = 65535
 MTU = 1400  # bytes of MAVLink per outgoing datagram (PX4 batches messages the same way)
 _HEADER_V2 = struct.Struct("<BBBBBBBHB")
+_SIGN_TIMESTAMP = struct.Struct("<IH")  # 48-bit signing timestamp, 10 us units
+NEW_STREAM_WINDOW = 6_000_000  # 60 s in 10 us units: how old a new stream may start
 try:  # pymavlink >= 2.4.42 depends on fastcrc; older ones get pymavlink's own CRC
     from fastcrc import crc16 as _crc16
 
@@ -142,6 +146,32 @@ def signing_secret(key: str) -> bytes:
     return hashlib.sha256(key.encode()).digest()
 
 
+class VerifyFirstMAVLink(mavlink.MAVLink):
+    """pymavlink's parser with the signature checked before the stream's timestamp is
+    stored. pymavlink stores the timestamp first, so one packet with a forged signature
+    and a far-future timestamp would make every later, correctly signed packet of that
+    stream (link id, system, component) look like a replay and lock its sender out."""
+
+    def check_signature(self, msgbuf: bytearray, srcSystem: int, srcComponent: int) -> bool:
+        signing = self.signing
+        if signing.secret_key is None:
+            return False
+        digest = hashlib.sha256(signing.secret_key + bytes(msgbuf[:-6])).digest()[:6]
+        if not hmac.compare_digest(digest, bytes(msgbuf[-6:])):
+            return False
+        low, high = _SIGN_TIMESTAMP.unpack(msgbuf[-12:-6])
+        timestamp = low | high << 32
+        stream = (msgbuf[-13], srcSystem, srcComponent)
+        last = signing.stream_timestamps.get(stream)
+        if last is not None and timestamp <= last:
+            return False  # a replay
+        if last is None and timestamp + NEW_STREAM_WINDOW < signing.timestamp:
+            return False  # a new stream from more than a minute ago
+        signing.stream_timestamps[stream] = timestamp
+        signing.timestamp = max(signing.timestamp, timestamp)
+        return True
+
+
 @dataclass
 class LinkStats:
     received: int = 0  # valid packets
@@ -173,7 +203,7 @@ class MavlinkLink:
             ) from None
         self.sock.setblocking(False)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
-        self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=1)
+        self.mav = VerifyFirstMAVLink(None, srcSystem=system_id, srcComponent=1)
         self.mav.robust_parsing = True
         # Sees every valid datagram received (False) and every datagram sent (True): the
         # flight recorder's `/mavlink` channel.
@@ -237,6 +267,7 @@ class MavlinkLink:
         good = []
         for msg in msgs:
             if msg is None or isinstance(msg, (mavlink.MAVLink_bad_data, mavlink.MAVLink_unknown)):
+                # a refused signature is counted in rejected_unsigned by `_allow_unsigned`
                 if msg is None or not str(getattr(msg, "reason", "")).startswith("Invalid sig"):
                     self.stats.garbage += 1
                 continue
@@ -244,7 +275,11 @@ class MavlinkLink:
         if good:
             if self.tap is not None:
                 self.tap(data, False)
-            self.remote = addr
+            # Like PX4, answer whoever last talked to us, but under signing only a signed
+            # packet may move the link: an unsigned HEARTBEAT (accepted, as MAVLink allows)
+            # must not redirect the telemetry to whoever sent it.
+            if self.mav.signing.secret_key is None or any(m.get_signed() for m in good):
+                self.remote = addr
             self.stats.received += len(good)
             for msg in good:
                 kind = msg.get_type()

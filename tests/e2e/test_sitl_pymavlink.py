@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import socket
 import struct
 import time
 from collections.abc import Iterator
@@ -11,6 +12,7 @@ from typing import Any
 
 import pytest
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink2
 from sitl_support import SitlProcess, running_sitl
 
 from sitl.autopilot.streams import API_RATES
@@ -169,6 +171,31 @@ def test_signing_rejects_unsigned_and_wrongly_signed_commands() -> None:
         m.setup_signing(hashlib.sha256(key.encode()).digest(), sign_outgoing=True)
         assert command(m, mav.MAV_CMD_REQUEST_MESSAGE, 148) == mav.MAV_RESULT_ACCEPTED
         assert m.messages["COMMAND_ACK"].get_signed()
+        target = ("127.0.0.1", sitl.sitl_api_port)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as intruder:
+            intruder.bind(("127.0.0.1", 0))
+            intruder.settimeout(0.5)
+            # A forged signature in our stream (our ids and link id) stamped months ahead ...
+            forger = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
+            forger.signing.secret_key = hashlib.sha256(b"guess").digest()
+            forger.signing.sign_outgoing = True
+            forger.signing.link_id = m.mav.signing.link_id
+            forger.signing.timestamp = m.mav.signing.timestamp + 10**12
+            cmd = mavlink2.MAVLink_command_long_message(
+                sitl.system_id, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0
+            )
+            intruder.sendto(cmd.pack(forger), target)
+            time.sleep(0.2)
+            # ... does not make our next signed command look like a replay.
+            assert command(m, mav.MAV_CMD_REQUEST_MESSAGE, 148) == mav.MAV_RESULT_ACCEPTED
+            # An unsigned HEARTBEAT from elsewhere is accepted but does not take the link.
+            unsigned = mavlink2.MAVLink(None, srcSystem=200, srcComponent=190)
+            beat = mavlink2.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)
+            intruder.sendto(beat.pack(unsigned), target)
+            time.sleep(0.2)
+            with pytest.raises(TimeoutError):
+                intruder.recv(65535)
+            assert recv(m, "ATTITUDE", 1.0) is not None
         m.close()
 
 

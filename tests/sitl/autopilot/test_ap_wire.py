@@ -96,3 +96,68 @@ def test_signing_link_accepts_only_signed_packets() -> None:
     assert link.stats.rejected_unsigned == 1
     link.close()
     peer.close()
+
+
+def _signer(key: bytes, system: int = 255, component: int = 190) -> mavlink.MAVLink:
+    mav = mavlink.MAVLink(None, srcSystem=system, srcComponent=component)
+    mav.signing.secret_key = key
+    mav.signing.sign_outgoing = True
+    mav.signing.timestamp = int((time.time() - 1420070400) * 1e5)
+    return mav
+
+
+def _receive(link: MavlinkLink, want: int) -> list:
+    got: list = []
+    deadline = time.monotonic() + 2.0
+    while len(got) < want and time.monotonic() < deadline:
+        got += link.receive(10)
+        time.sleep(0.01)
+    return got
+
+
+def test_a_forged_far_future_signature_does_not_lock_the_client_out() -> None:
+    key = signing_secret("passphrase")
+    link = MavlinkLink(LinkConfig("s", ("127.0.0.1", 0), ("127.0.0.1", 9)), 9, key)
+    target = link.sock.getsockname()
+    peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    client = _signer(key)
+    attacker = _signer(signing_secret("not the key"))  # same stream: link 0, 255/190
+    attacker.signing.timestamp = client.signing.timestamp + 10**12  # ~4 months ahead
+    cmd = mavlink.MAVLink_command_long_message(9, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0)
+    peer.sendto(cmd.pack(client), target)
+    assert [m.get_type() for m in _receive(link, 1)] == ["COMMAND_LONG"]
+    peer.sendto(cmd.pack(attacker), target)
+    time.sleep(0.05)
+    assert link.receive(10) == [] and link.stats.rejected_unsigned == 1
+    peer.sendto(cmd.pack(client), target)  # the client's next command is still accepted
+    assert [m.get_type() for m in _receive(link, 1)] == ["COMMAND_LONG"]
+    replay = cmd.pack(client)
+    peer.sendto(replay, target)
+    peer.sendto(replay, target)  # a replay of a genuine packet is still refused
+    assert len(_receive(link, 3)) == 1
+    link.close()
+    peer.close()
+
+
+def test_an_unsigned_heartbeat_does_not_move_a_signing_link() -> None:
+    key = signing_secret("passphrase")
+    client = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    intruder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    for s in (client, intruder):
+        s.bind(("127.0.0.1", 0))
+        s.settimeout(1.0)
+    link = MavlinkLink(LinkConfig("s", ("127.0.0.1", 0), ("127.0.0.1", 9)), 9, key)
+    target = link.sock.getsockname()
+    heartbeat = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)
+    client.sendto(heartbeat.pack(_signer(key)), target)
+    _receive(link, 1)
+    assert link.remote == client.getsockname()
+    unsigned = mavlink.MAVLink(None, srcSystem=200, srcComponent=190)
+    intruder.sendto(heartbeat.pack(unsigned), target)
+    assert [m.get_type() for m in _receive(link, 1)] == ["HEARTBEAT"]  # accepted, unsigned
+    assert link.remote == client.getsockname()  # but the telemetry stays with the client
+    link.send(mavlink.MAVLink_statustext_message(6, b"still yours"))
+    assert b"still yours" in client.recv(65535)
+    link.close()
+    client.close()
+    intruder.close()
