@@ -26,7 +26,7 @@ from bridge.errors import SwerveError
 T = TypeVar("T")
 
 MAX_NAME_CHARS = 200
-MAX_FILE_BYTES = 256 * 1024  # a configuration file; the shipped ones are a few hundred bytes
+MAX_FILE_BYTES = 64 * 1024  # a configuration file; a scenario at every bound is ~25 KB
 MAX_PAYLOAD_BYTES = 1024 * 1024  # a JSON message carrying a configuration
 _SHORT = reprlib.Repr()
 _SHORT.maxstring, _SHORT.maxother, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxlevel = 60, 60, 6, 4, 3
@@ -172,6 +172,8 @@ def read_text(path: Path, what: str) -> str:
         raise ConfigError(f"{path}: cannot read {what} file: {exc.strerror}") from None
     if len(data) > MAX_FILE_BYTES:
         raise ConfigError(f"{path}: {what} file is larger than {MAX_FILE_BYTES} bytes")
+    if data.startswith((codecs.BOM_UTF32_LE, codecs.BOM_UTF32_BE)):
+        raise ConfigError(f"{path}: {what} file is UTF-32 text; save it as UTF-8")
     if data.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
         raise ConfigError(f"{path}: {what} file is UTF-16 text; save it as UTF-8")
     if b"\0" in data:
@@ -194,6 +196,8 @@ def read_yaml(path: Path, what: str) -> Any:
         return strict_yaml.load(text)
     except strict_yaml.YamlInputError as exc:
         raise ConfigError(f"{path}: {exc} (line {exc.line})") from None
+    except (ValueError, OverflowError) as exc:  # a scalar that cannot be built (a 5,000-digit int)
+        raise ConfigError(f"{path}: not valid YAML: {short(str(exc).split(';')[0])}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark else ""

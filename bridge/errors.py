@@ -8,3 +8,10 @@ class SwerveError(Exception):
     """
 
     exit_code = 2
+
+
+class RunError(SwerveError):
+    """A run that could not do its job although its input was good (flights that errored,
+    workers that died): one line, exit status 1."""
+
+    exit_code = 1

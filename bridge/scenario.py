@@ -9,6 +9,7 @@ checked here, once, before anything is built, and listed in the README.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -278,6 +279,22 @@ def load_scenario(path: str | Path) -> Scenario:
             "for the built-in map"
         )
     return parse_scenario(data, path.name)
+
+
+def scenario_from_arg(path: str | Path | None, seed: int | None = None) -> tuple[Scenario, str]:
+    """A command's scenario argument: the file, or the built-in map when none is given,
+    with `--seed` applied; and a few words saying which, for the command's log."""
+    if path is None or path == "":
+        scenario, which = default_scenario(), "the built-in map (no scenario file given)"
+    else:
+        scenario = load_scenario(path)
+        which = f"{scenario.name} from {path}"
+    if seed is not None:
+        if isinstance(seed, bool) or not 0 <= seed <= MAX_SEED:
+            raise ConfigError(f"--seed: expected an integer in [0, {MAX_SEED}], got {seed}")
+        scenario = dataclasses.replace(scenario, seed=seed)
+        which += f", seed {seed}"
+    return scenario, which
 
 
 def scenario_to_json(scenario: Scenario) -> bytes:

@@ -14,6 +14,12 @@ import re
 from typing import Any
 
 import yaml
+from yaml.composer import Composer
+from yaml.constructor import SafeConstructor
+from yaml.parser import Parser
+from yaml.reader import Reader
+from yaml.resolver import Resolver
+from yaml.scanner import Scanner
 
 MAX_DEPTH = 32  # nesting levels of mappings and lists; scenario files need 4
 
@@ -26,11 +32,25 @@ class YamlInputError(ValueError):
         self.line = line
 
 
-class StrictLoader(yaml.SafeLoader):
-    """SafeLoader with a depth bound, duplicate-key rejection and YAML 1.2 floats."""
+if yaml.__with_libyaml__:  # libyaml parses 5x faster; the composing stays in Python, bounded
+    from yaml.cyaml import CParser as _EventSource
+else:
+
+    class _EventSource(Reader, Scanner, Parser):  # type: ignore[no-redef]
+        def __init__(self, stream: Any) -> None:
+            Reader.__init__(self, stream)
+            Scanner.__init__(self)
+            Parser.__init__(self)
+
+
+class StrictLoader(Composer, _EventSource, SafeConstructor, Resolver):
+    """A safe loader with a depth bound, duplicate-key rejection and YAML 1.2 floats."""
 
     def __init__(self, stream: Any) -> None:
-        super().__init__(stream)
+        _EventSource.__init__(self, stream)
+        Composer.__init__(self)
+        SafeConstructor.__init__(self)
+        Resolver.__init__(self)
         self._depth = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:
@@ -52,7 +72,7 @@ StrictLoader.add_implicit_resolver(
 )
 
 
-MAX_NODES = 100_000  # values in the document with every alias expanded
+MAX_NODES = 20_000  # values in the document with every alias expanded
 
 
 class _Walk:
@@ -85,7 +105,7 @@ class _Walk:
             raise YamlInputError(f"{path or 'top level'}: nested deeper than {MAX_DEPTH}", line)
         if known[1] > MAX_NODES:
             raise YamlInputError(
-                f"{path or 'top level'}: more than {MAX_NODES} values once aliases expand", line
+                f"{path or 'top level'}: more than {MAX_NODES} values, aliases expanded", line
             )
         return known
 

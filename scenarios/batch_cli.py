@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
 
 
@@ -68,4 +69,20 @@ def run(args: argparse.Namespace) -> int:
     counts = ", ".join(f"{k} {v}" for k, v in sorted(summary.outcomes.items())) or "nothing new"
     state = "interrupted" if summary.interrupted else "done"
     print(f"run: {state}: flew {summary.flown} this time ({counts}); results in {summary.csv}")
-    return 130 if summary.interrupted else 0
+    if summary.interrupted:
+        return 130
+    if summary.errors:
+        print(error_line(summary, args.out), file=sys.stderr)
+        return 1
+    return 0
+
+
+def error_line(summary, out: Path) -> str:
+    """One line: how many flights errored, the commonest reason, where the others are."""
+    line = f"swerve: run: {summary.errors} of {summary.flown} flights errored"
+    if summary.reasons:
+        reason, count = summary.reasons[0]
+        line += f"; {count} tries failed with: {reason}"
+        if len(summary.reasons) > 1:
+            line += f" (and {len(summary.reasons) - 1} other reasons)"
+    return line + f"; every reason in {out / 'errors.log'}"

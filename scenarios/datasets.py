@@ -189,6 +189,18 @@ def parse_dataset(data: Any, source: str, default_name: str = "dataset") -> Data
     return dataset
 
 
+def trials_per_map(dataset: Dataset) -> int:
+    """How many trials each map keeps, from the counts alone."""
+    t = dataset.trials
+    full = (len(t.start_goal) if t.start_goal else GRID3X3_PAIRS) * len(t.max_speed)
+    return full if t.per_map is None else min(full, t.per_map)
+
+
+def flight_count(dataset: Dataset) -> int:
+    """The number of flights the dataset holds, without expanding it."""
+    return dataset.map_count * trials_per_map(dataset) * len(dataset.combinations)
+
+
 def _check_size(dataset: Dataset) -> None:
     """Refuse a dataset too big to plan, from counts alone (before expanding anything)."""
     source = dataset.source
@@ -201,10 +213,8 @@ def _check_size(dataset: Dataset) -> None:
             dataset.seeds,
         )
     t = dataset.trials
-    per_map = (len(t.start_goal) if t.start_goal else GRID3X3_PAIRS) * len(t.max_speed)
-    if t.per_map is not None:
-        per_map = min(per_map, t.per_map)
-    flights = dataset.map_count * per_map * len(dataset.combinations)
+    per_map = trials_per_map(dataset)
+    flights = flight_count(dataset)
     if flights > MAX_FLIGHTS:
         _fail(
             source,
@@ -284,6 +294,7 @@ def _parse_trials(source: str, data: Any, base: Scenario) -> TrialsConfig:
             f"expected {GRID3X3} or a list of {{start, goal}}",
             raw_pairs,
         )
+    _check_trial_points(source, pairs, base)
     speeds = data.get("max_speed", [base.vehicle.max_speed])
     if (
         not isinstance(speeds, list)
@@ -310,6 +321,18 @@ def _parse_trials(source: str, data: Any, base: Scenario) -> TrialsConfig:
     if draw == PER_TRIAL and base.obstacles.random is None:
         _fail(source, "trials.draw", "per_trial needs base.obstacles.random", draw)
     return TrialsConfig(pairs, tuple(float(s) for s in speeds), per_map, seed, draw)
+
+
+def _check_trial_points(source: str, pairs: tuple[StartGoal, ...] | None, base: Scenario) -> None:
+    """Every start and goal must be flyable on the base map (grid maps are checked again
+    when they are expanded): inside the walls, clear of the static blocks."""
+    of = "" if pairs else f" ({GRID3X3} of the base map)"
+    for i, pair in enumerate(pairs or grid3x3(base.map.size)):
+        vehicle = dataclasses.replace(base.vehicle, start=pair.start, goal=pair.goal)
+        try:
+            dataclasses.replace(base, vehicle=vehicle)
+        except ValueError as exc:
+            raise ConfigError(f"{source}: trials.start_goal[{i}]{of}: {exc}") from None
 
 
 def _parse_combinations(source: str, data: Any, base: Scenario) -> tuple[Combination, ...]:

@@ -70,17 +70,16 @@ def _seed(text: str) -> int:
 
 
 def _survivability(args: argparse.Namespace) -> int:
-    import dataclasses
     import json
 
-    from bridge.scenario import load_scenario
+    from bridge.scenario import scenario_from_arg
+
+    scenario, _which = scenario_from_arg(args.scenario, args.seed)  # before the heavy imports
+
     from scenarios.metrics import reference
     from scenarios.metrics.base import MapView
     from scenarios.metrics.survivability import DENSE, SPARSE, survivability
 
-    scenario = load_scenario(args.scenario)
-    if args.seed is not None:
-        scenario = dataclasses.replace(scenario, seed=args.seed)
     view = MapView(scenario)
     if args.profile == DEFAULT_PROFILE:
         config = DENSE if args.dense else SPARSE

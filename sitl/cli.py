@@ -61,15 +61,11 @@ def _parse_params(items: list[str]) -> dict[str, float]:
 
 
 def run_sitl(args: argparse.Namespace) -> int:
-    import dataclasses
     import signal
     import sys
 
     from bridge.errors import SwerveError
-    from bridge.scenario import default_scenario, load_scenario
-    from sitl.autopilot.geo import Home, parse_home
-    from sitl.endpoint import signing_secret
-    from sitl.node import NodeConfig, SitlNode
+    from bridge.scenario import scenario_from_arg
 
     if not args.speed > 0 or args.speed > 1000:
         raise SwerveError(f"--speed: expected a factor in (0, 1000], got {args.speed}")
@@ -77,12 +73,15 @@ def run_sitl(args: argparse.Namespace) -> int:
         raise SwerveError(f"--lockstep-timeout: expected > 0, got {args.lockstep_timeout}")
     if not 0 < args.gcs_port < 65536:
         raise SwerveError(f"--gcs-port: expected 1..65535, got {args.gcs_port}")
-    scenario = load_scenario(args.scenario) if args.scenario else default_scenario()
-    if args.seed is not None:
-        if args.seed < 0:
-            raise SwerveError(f"--seed: expected >= 0, got {args.seed}")
-        scenario = dataclasses.replace(scenario, seed=args.seed)
+    # The scenario is checked before the simulator's heavy imports, so a bad file fails fast.
+    scenario, which = scenario_from_arg(args.scenario, args.seed)
     params = _parse_params(args.param)
+
+    from sitl.autopilot.geo import Home, parse_home
+    from sitl.endpoint import signing_secret
+    from sitl.node import NodeConfig, SitlNode
+
+    print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
     config = NodeConfig(
         instance=args.instance,
         speed=args.speed,

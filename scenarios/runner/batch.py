@@ -15,6 +15,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from bridge.errors import SwerveError
+from scenarios.datasets import flight_count, load_dataset
 from scenarios.runner.plan import FlightTask, open_store, plan_batch
 from scenarios.runner.store import FlightRow
 
@@ -37,11 +38,27 @@ class BatchSummary:
     outcomes: dict[str, int]
     csv: Path
     interrupted: bool = False
+    reasons: tuple[tuple[str, int], ...] = ()  # why this run's flights errored, most common first
+
+    @property
+    def errors(self) -> int:
+        return self.outcomes.get("error", 0)
 
 
 def run_batch(options: BatchOptions) -> BatchSummary:
+    if options.progress:  # expanding a big dataset takes seconds: say what is coming
+        dataset = load_dataset(options.dataset)
+        print(
+            f"run: {dataset.name}: {dataset.map_count:,} maps, {flight_count(dataset):,} "
+            "flights; planning",
+            flush=True,
+        )
     plan = plan_batch(options.dataset, options.out)
     store = open_store(plan, options.dataset, options.resume)
+    from scenarios.runner.worker import ERRORS_LOG  # the workers' module: imports the stack
+
+    errors_log = Path(options.out) / ERRORS_LOG
+    errors_seen = errors_log.stat().st_size if errors_log.exists() else 0
     interrupted = False
     flown = 0
     outcomes: Counter[str] = Counter()
@@ -70,7 +87,21 @@ def run_batch(options: BatchOptions) -> BatchSummary:
         csv = store.export_csv()
     finally:
         store.close()
-    return BatchSummary(flown, len(plan.tasks), dict(outcomes), csv, interrupted)
+    reasons = error_reasons(errors_log, errors_seen) if outcomes["error"] else ()
+    return BatchSummary(flown, len(plan.tasks), dict(outcomes), csv, interrupted, reasons)
+
+
+def error_reasons(log: Path, offset: int = 0) -> tuple[tuple[str, int], ...]:
+    """The reasons in `log` written after `offset` bytes, with how often each came, most
+    common first (a line is `run: worker W: map M trial T (try N): Error: reason`)."""
+    try:
+        with log.open("rb") as handle:
+            handle.seek(offset)
+            text = handle.read().decode(errors="replace")
+    except OSError:
+        return ()
+    counts = Counter(line.partition("): ")[2] or line for line in text.splitlines() if line)
+    return tuple(counts.most_common())
 
 
 def _execute(tasks: tuple[FlightTask, ...], options: BatchOptions) -> Iterator[FlightRow]:

@@ -14,6 +14,7 @@ import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
+from bridge.errors import RunError
 from scenarios.runner.lifetime import die_with_parent
 from scenarios.runner.plan import FlightTask
 from scenarios.runner.store import FlightRow
@@ -73,7 +74,10 @@ def run_local(
                 row = result_q.get(timeout=1.0)
             except queue.Empty:
                 if not any(p.is_alive() for p in procs):
-                    raise RuntimeError("every flight worker died") from None
+                    raise RunError(
+                        f"run: every flight worker died with {remaining} flights to go "
+                        f"(see {directory}/errors.log and {directory}/work/)"
+                    ) from None
                 continue
             remaining -= 1
             yield row

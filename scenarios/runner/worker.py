@@ -37,6 +37,7 @@ WALL_PER_SIM_SECOND = 1.0  # lockstep flights run far faster than real time; fre
 STOP_GRACE_S = 5.0
 PORTS_TIMEOUT_S = 20.0
 RETRIES = 1
+ERRORS_LOG = "errors.log"  # in the batch directory: one line per failed try, with its reason
 
 
 def _swerve(*args: str) -> list[str]:
@@ -217,7 +218,7 @@ class FlightWorker:
             f"(try {attempt + 1}): {type(exc).__name__}: {exc}"
         )
         print(message, file=sys.stderr, flush=True)
-        with (self.directory / "errors.log").open("a") as handle:
+        with (self.directory / ERRORS_LOG).open("a") as handle:
             handle.write(message + "\n")
 
 
