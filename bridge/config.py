@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import codecs
 import dataclasses
+import functools
 import json
 import math
 import reprlib
@@ -137,6 +138,12 @@ def _convert(hint: Any, value: Any, path: str, source: str, meta: typing.Mapping
     raise TypeError(f"unsupported config type {hint!r} at {path}")
 
 
+@functools.cache
+def _schema(cls: type) -> tuple[dict[str, Any], dict[str, dataclasses.Field]]:
+    """The type hints and fields of a config class (resolving hints is most of `build`)."""
+    return get_type_hints(cls), {f.name: f for f in dataclasses.fields(cls)}
+
+
 def build(cls: type[T], data: Any, source: str, path: str = "") -> T:
     """Make a `cls` from a mapping, checking every key; missing keys take the defaults."""
     where = path or "top level"
@@ -144,8 +151,7 @@ def build(cls: type[T], data: Any, source: str, path: str = "") -> T:
         data = {}
     if not isinstance(data, dict):
         _fail(source, where, "a mapping", data)
-    hints = get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    hints, fields = _schema(cls)
     for key in data:
         if key not in fields:
             known = ", ".join(fields)

@@ -172,8 +172,8 @@ def parse_dataset(data: Any, source: str, default_name: str = "dataset") -> Data
         _fail(source, "top level", "expected a mapping", data)
     _check_keys(source, "", data, _TOP_KEYS)
     name = data.get("name", default_name)
-    if not isinstance(name, str) or not name:
-        _fail(source, "name", "expected a non-empty string", name)
+    if not isinstance(name, str) or not 0 < len(name) <= 100 or not name.isprintable():
+        _fail(source, "name", "expected a printable string of 1-100 characters", name)
     base_data = data.get("base") or {}
     if not isinstance(base_data, dict):
         _fail(source, "base", "expected a mapping of scenario keys", base_data)
@@ -185,7 +185,8 @@ def parse_dataset(data: Any, source: str, default_name: str = "dataset") -> Data
     trials = _parse_trials(source, data.get("trials") or {}, base)
     combinations = _parse_combinations(source, data.get("combinations"), base)
     dataset = Dataset(name, source, base, grid, seeds, trials, combinations)
-    _check_size(dataset)
+    _check_size(dataset)  # from the counts, before the values are tried one by one
+    _check_grid_values(dataset)
     return dataset
 
 
@@ -243,7 +244,6 @@ def _is_number(value: Any) -> bool:
 def _parse_grid(source: str, grid: Any, base: Scenario) -> tuple[GridAxis, ...]:
     if not isinstance(grid, dict):
         _fail(source, "grid", "expected a mapping of dotted scenario keys to value lists", grid)
-    base_data = scenario_to_dict(base)
     axes = []
     for key, raw in grid.items():
         where = f"grid.{key}"
@@ -254,18 +254,24 @@ def _parse_grid(source: str, grid: Any, base: Scenario) -> tuple[GridAxis, ...]:
             if not ok or not bounds[0] < bounds[1]:
                 _fail(source, f"{where}.uniform", "expected [low, high] with low < high", bounds)
             values: tuple[Any, ...] | Uniform = Uniform(float(bounds[0]), float(bounds[1]))
-            samples = [float(bounds[0]), float(bounds[1])]
         elif isinstance(raw, list) and len(raw) > MAX_GRID_VALUES:
             _fail(source, where, f"expected at most {MAX_GRID_VALUES} values", f"{len(raw)} values")
         elif isinstance(raw, list) and raw:
             values = tuple(raw)
-            samples = list(raw)
         else:
             _fail(source, where, "expected a non-empty list of values or {uniform: [a, b]}", raw)
-        for value in samples:
-            parse_scenario(apply_overrides(base_data, {key: value}), f"{source}: grid")
         axes.append(GridAxis(str(key), values))
     return tuple(axes)
+
+
+def _check_grid_values(dataset: Dataset) -> None:
+    """Each listed value (or both ends of a uniform range) must make a valid scenario."""
+    base_data = scenario_to_dict(dataset.base)
+    for axis in dataset.grid:
+        values = axis.values
+        samples = [values.low, values.high] if isinstance(values, Uniform) else values
+        for value in samples:
+            parse_scenario(apply_overrides(base_data, {axis.key: value}), f"{dataset.source}: grid")
 
 
 def _parse_trials(source: str, data: Any, base: Scenario) -> TrialsConfig:
