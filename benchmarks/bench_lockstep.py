@@ -19,6 +19,7 @@ import sys
 import tempfile
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -161,13 +162,33 @@ def _transport(
     return ns[:, 0], ns[:, 1], ns[:, 0] - ns[:, 1]
 
 
-def bench_lockstep_flight(scenario_path: Path) -> None:
+def _with_vehicle(scenario_path: Path, model: str) -> Path:
+    """A copy of the scenario flying `vehicle.model: model`."""
+    from bridge.scenario import dump_scenario, load_scenario
+
+    sc = load_scenario(scenario_path)
+    out = Path(tempfile.mkdtemp()) / f"{scenario_path.stem}-{model}.yaml"
+    out.write_text(dump_scenario(replace(sc, vehicle=replace(sc.vehicle, model=model))))
+    return out
+
+
+def bench_vehicles(scenario_path: Path, models: tuple[str, ...] = ("px4", "kinematic")) -> None:
+    """The lockstep flight on each vehicle model, each speed beside the first's."""
+    speeds = {m: bench_lockstep_flight(_with_vehicle(scenario_path, m), m) for m in models}
+    base = models[0]
+    for m in models[1:]:
+        print(f"  {m} vehicle: {speeds[m]:.1f}x real time = {speeds[m] / speeds[base]:.2f} x "
+              f"the {base} vehicle's {speeds[base]:.1f}x in this run")  # fmt: skip
+
+
+def bench_lockstep_flight(scenario_path: Path, model: str = "px4") -> float:
+    """One lockstepped flight; prints where its time goes, returns its speed (x real time)."""
     trace = Path(tempfile.mkdtemp()) / "flight-trace.json"
     result, timed, _ = _fly(scenario_path, lockstep=True, trace=trace)
     gap, wait, plan = (np.asarray(x) for x in (timed.tick_gap, timed.wait, timed.plan))
     sim_s = len(gap) * 0.1
-    print(f"lockstep flight (local primitives, maps/hard.yaml): {result.outcome}, "
-          f"{result.flight_time:.1f} s simulated in OFFBOARD")  # fmt: skip
+    print(f"lockstep flight (local primitives, maps/hard.yaml, {model} vehicle): "
+          f"{result.outcome}, {result.flight_time:.1f} s simulated in OFFBOARD")  # fmt: skip
     print(f"  wall per 0.1 s control step   {summary_ms(gap)}  ->  "
           f"{sim_s / gap.sum():.1f}x real time")  # fmt: skip
     print(f"  planner (stack.update)        {summary_ms(plan)}")
@@ -178,6 +199,7 @@ def bench_lockstep_flight(scenario_path: Path) -> None:
     print(f"  SITL stepping work, traced    {summary_ms(work)}")
     print(f"  transport per step, traced    {summary_ms(transport)}"
           f"  (as below, in this flight; n={len(work)})")  # fmt: skip
+    return sim_s / gap.sum()
 
 
 def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0) -> np.ndarray:
@@ -445,8 +467,19 @@ def bench_real_time(scenario_path: Path) -> None:
           f"(n={len(delays)}, includes the 50 Hz stream wait)")  # fmt: skip
 
 
-def main() -> None:
-    bench_lockstep_flight(SCENARIO)
+def main(argv: list[str] | None = None) -> None:
+    """`python -m benchmarks lockstep`: everything; `python -m benchmarks.bench_lockstep
+    --vehicle kinematic|px4|both`: only the lockstep flight(s), px4 first as the baseline."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="bench_lockstep")
+    parser.add_argument("--vehicle", choices=("px4", "kinematic", "both"))
+    args = parser.parse_args([] if argv is None else argv)
+    if args.vehicle is not None:
+        models = ("px4", "kinematic") if args.vehicle == "both" else (args.vehicle,)
+        bench_vehicles(SCENARIO, models)
+        return
+    bench_vehicles(SCENARIO)
     bench_transport(SCENARIO)
     bench_protocol_floor()
     bench_round_trips()
@@ -454,4 +487,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

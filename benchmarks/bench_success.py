@@ -44,6 +44,7 @@ class Job:
     gaze: str
     vehicle: str
     profile: Profile
+    draw: str
 
 
 @dataclass(frozen=True)
@@ -54,10 +55,16 @@ class Row:
     outcome: str
 
 
-def _maps(count: int):
+def _maps(count: int, draw: str | None = None):
+    import dataclasses
+
     from scenarios.datasets import expand_maps, load_dataset
 
     dataset = load_dataset(DATASET)
+    if draw is not None:  # per_trial (the paper code's protocol) or per_map
+        dataset = dataclasses.replace(
+            dataset, trials=dataclasses.replace(dataset.trials, draw=draw)
+        )
     maps = sorted(expand_maps(dataset), key=lambda m: (m.seed_index, m.map_id))
     return dataset, maps[:count]
 
@@ -72,7 +79,7 @@ def _fly(jobs: list[Job]) -> list[Row]:
     from autonomy.closed_loop import run_closed_loop
     from scenarios.datasets import Trial, trial_points, trial_scenario
 
-    dataset, maps = _maps(max(j.map_index for j in jobs) + 1)
+    dataset, maps = _maps(max(j.map_index for j in jobs) + 1, jobs[0].draw)
     rows = []
     for job in jobs:
         spec = maps[job.map_index]
@@ -106,14 +113,16 @@ def _with_profile(scenario, base, job: Job):
 def _jobs(args: argparse.Namespace) -> list[Job]:
     from scenarios.datasets import trial_points
 
-    dataset, maps = _maps(args.maps)
+    dataset, maps = _maps(args.maps, args.draw)
     jobs = []
     for index, spec in enumerate(maps):
         total = len(trial_points(dataset, spec))
         for trial in _trial_indices(spec.map_id, total, args.trials):
             for planner in args.planners:
                 for gaze in args.gazes:
-                    jobs.append(Job(index, trial, planner, gaze, args.vehicle, args.profile))
+                    jobs.append(
+                        Job(index, trial, planner, gaze, args.vehicle, args.profile, args.draw)
+                    )
     return jobs
 
 
@@ -128,6 +137,7 @@ def _report(rows: list[Row], args: argparse.Namespace, seconds: float) -> None:
     print(
         f"Dataset I success table: {args.maps} maps x {args.trials} trials = {flights} flights "
         f"per combination, {args.vehicle} vehicle, profile {args.profile.name}, "
+        f"{args.draw} draw, "
         f"{seconds:.0f} s on {args.workers} workers"
     )
     speeds = sorted({r.obstacle_speed for r in rows})
@@ -155,6 +165,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--vehicle", choices=("px4", "kinematic", "physics"), default="px4")
     parser.add_argument("--profile", default="swerve", help="swerve or reference")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--draw", choices=("per_trial", "per_map"), default="per_trial")
     parser.add_argument("--planners", nargs="+", default=list(PLANNERS), choices=PLANNERS)
     parser.add_argument("--gazes", nargs="+", default=list(GAZES), choices=GAZES)
     args = parser.parse_args([] if argv is None else argv)

@@ -76,12 +76,13 @@ def local_segments(
     target: np.ndarray,
     v_max: float,
     dt: float,
+    headings: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Local times (K,) and p, v, a (72, K, 2) of every heading's segment, in try order;
-    the first sample is the start state at t = 0, then dt ... floor(T / dt) dt."""
-    order = local_order(position, target)
-    dirs = np.column_stack((np.cos(LOCAL_HEADINGS[order]), np.sin(LOCAL_HEADINGS[order])))
-    pf = position + LOCAL_DISTANCE * dirs
+    """Local times (K,) and p, v, a (B, K, 2) of the segments toward `headings` (indices
+    into LOCAL_HEADINGS); the first sample is the start state at t = 0, then dt ...
+    floor(T / dt) dt."""
+    theta = LOCAL_HEADINGS[headings]
+    pf = position + LOCAL_DISTANCE * np.column_stack((np.cos(theta), np.sin(theta)))
     to_goal = target - pf
     dist = np.linalg.norm(to_goal, axis=1, keepdims=True)
     vf = LOCAL_END_SPEED * v_max * to_goal / np.maximum(dist, 1e-9)

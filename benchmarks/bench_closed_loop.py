@@ -1,0 +1,66 @@
+"""Speed of the in-process closed loop: simulated seconds per wall second, kinematic vehicle
+beside the PX4-like one, on the same seeded Dataset I trials (local primitives, FullRange,
+the reference profile and per-trial draw, as in the success table).
+
+    python -m benchmarks.bench_closed_loop [--flights 24] [--planner local_primitives]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+
+from benchmarks.bench_success import _maps, _trial_indices
+
+
+def _scenarios(count: int, planner: str, gaze: str):
+    from scenarios.datasets import Trial, trial_points, trial_scenario
+
+    dataset, maps = _maps(27, "per_trial")
+    out = []
+    for k in range(count):
+        spec = maps[k % len(maps)]
+        points = trial_points(dataset, spec)
+        index = _trial_indices(spec.map_id, len(points), 1 + k // len(maps))[-1]
+        pair, speed = points[index]
+        trial = Trial(spec.map_id, index, pair.start, pair.goal, speed, planner, gaze)
+        scenario = trial_scenario(spec, trial)
+        autonomy = dataclasses.replace(scenario.autonomy, profile="reference")
+        out.append(dataclasses.replace(scenario, autonomy=autonomy))
+    return out
+
+
+def _speed(scenarios, model: str) -> tuple[float, float, float]:
+    """(simulated s, wall s, ratio) over all scenarios on vehicle `model`."""
+    from autonomy.closed_loop import run_closed_loop
+
+    run_closed_loop(scenarios[0], vehicle=model)  # JIT compilation, off the clock
+    sim = wall = 0.0
+    for scenario in scenarios:
+        start = time.perf_counter()
+        result = run_closed_loop(scenario, vehicle=model)
+        wall += time.perf_counter() - start
+        sim += result.time
+    return sim, wall, sim / wall
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="bench_closed_loop", description=__doc__)
+    parser.add_argument("--flights", type=int, default=24)
+    parser.add_argument("--planner", default="local_primitives")
+    parser.add_argument("--gaze", default="fullrange")
+    args = parser.parse_args([] if argv is None else argv)
+    scenarios = _scenarios(args.flights, args.planner, args.gaze)
+    results = {m: _speed(scenarios, m) for m in ("px4", "kinematic")}
+    for model, (sim, wall, ratio) in results.items():
+        print(f"closed loop, {args.gaze} + {args.planner}, {model} vehicle: {sim:.0f} s "
+              f"simulated in {wall:.1f} s wall = {ratio:.0f}x real time "
+              f"({len(scenarios)} flights)")  # fmt: skip
+    k, p = results["kinematic"][2], results["px4"][2]
+    print(f"  kinematic / px4: {k / p:.2f} (target: kinematic >= 200x)")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
