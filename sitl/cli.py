@@ -81,7 +81,6 @@ def run_sitl(args: argparse.Namespace) -> int:
     from sitl.endpoint import signing_secret
     from sitl.node import NodeConfig, SitlNode
 
-    print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
     config = NodeConfig(
         instance=args.instance,
         speed=args.speed,
@@ -95,6 +94,7 @@ def run_sitl(args: argparse.Namespace) -> int:
     if args.follow:
         from sitl.perception_pub import run_follow
 
+        print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
         return run_follow(scenario, args.follow, args.instance, args.zenoh, args.router)
     node = SitlNode(scenario, config)
     perception = recorder = None
@@ -110,6 +110,7 @@ def run_sitl(args: argparse.Namespace) -> int:
             store.set(name, value)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: node.stop())
+        print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
         print(node.banner(), flush=True)
         node.run()
         print(node.summary(), file=sys.stderr, flush=True)
