@@ -73,7 +73,12 @@ class MapView:
 
     def reference_positions(self, steps: int, dt: float) -> np.ndarray:
         """Obstacle centres at steps 0..steps-1 as the paper's code moves them (constant
-        velocity, turning at the inner edge of its one-cell wall band), (steps, N, 2)."""
+        velocity, turning at the inner edge of its one-cell wall band), (steps, N, 2).
+
+        Other motion models (RVO) move as in the world: the reference's own RVO is not
+        reproduced."""
+        if self.motion != "constant_velocity":
+            return self.positions(steps, dt)
         cached = self._reference
         if cached is None or cached[0] != dt or len(cached[1]) < steps:
             length = max(steps, self._min_steps + 1)

@@ -7,7 +7,8 @@ default definitions of DESIGN.md, under the same column names:
   (one cell) + MAV radius, so {2, 8, ..., 44} m on a 50 m map (the grid stops short of
   48 m); only moving obstacles count (static blocks and walls are not checked);
 - motion: constant velocity turning at [1 + r, 49 - r] in the same step
-  (`rollout.reference_rollout`), not the world's reflection at [r, 50 - r];
+  (`rollout.reference_rollout`), not the world's reflection at [r, 50 - r]; RVO maps move
+  with the world's model (the reference's RVO is not reproduced);
 - timing: the environment steps once before the first check, then each 0.1 s check
   precedes the next step; a sample first touched at check k (after k + 1 steps) scores
   k dt - dt, clipped at 0, and one never touched T - dt (11.9 s of a 12 s horizon);

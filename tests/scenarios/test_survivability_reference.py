@@ -168,3 +168,10 @@ def test_an_unknown_profile_is_a_usage_error(capsys: pytest.CaptureFixture) -> N
         main(["survivability", path, "--profile", "paper"])
     assert info.value.code == 2
     assert "--profile: invalid choice: 'paper'" in capsys.readouterr().err
+
+
+def test_rvo_maps_move_with_the_worlds_model() -> None:
+    data = {"seed": 1, "obstacles": {"motion": "rvo", "random": {"count": 10}}}
+    view = MapView(parse_scenario(data, "rvo"))
+    np.testing.assert_array_equal(view.reference_positions(30, 0.1), view.positions(30, 0.1))
+    assert 0.0 <= reference_survivability(view).survivability_s <= 11.9
