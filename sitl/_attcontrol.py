@@ -4,11 +4,15 @@ Thrust vector and yaw -> attitude setpoint (ControlMath::thrustToAttitude) -> at
 reduced/full attitude mixing by MC_YAW_WEIGHT (AttitudeControl.cpp), plus the yaw-rate
 feed-forward and (swerve's, SWV_ATT_FF) the tilt rate of the attitude setpoint -> body rates
 limited by MC_*RATE_MAX -> rate PID with K gain and integrator fade (RateControl.cpp) ->
-normalised torques -> motor outputs with roll/pitch priority over yaw and thrust (airmode
-off).
+normalised torques (yaw low-passed at MC_YAW_TQ_CUTOFF) -> motor outputs with roll/pitch
+priority over yaw and thrust (airmode off).
 
 Yaw setpoints move at most min(MPC_YAWRAUTO_MAX, MC_YAWRATE_MAX); yaw-rate setpoints and
-the yaw rate command are clamped to the same limit.
+the yaw rate command are clamped to the same limit. Without a yaw setpoint the heading is
+not controlled (PositionControl takes the current yaw as the setpoint): only the yaw rate
+is fed forward. Yaw torque is allocated as PX4's control allocator does for a multirotor:
+its column of the mixing matrix normalised to a largest entry of 1 (roll and pitch share a
+scale that gives 1/sqrt(2) on a quad-X).
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from sitl._ctrl_layout import (
     C_THR_SP,
     C_TILT_FF,
     C_YAW_SP,
+    C_YAW_TQ,
     C_YAWRATE_FF,
     C_ZD_PREV,
     SP_YAW,
@@ -45,12 +50,12 @@ from sitl._quat import (
 )
 from sitl.physics import GROUNDED, QUAT, RATE, RATE_DOT
 
-MIX = 0.7071067811865476  # PX4's normalised quad-X allocation coefficient
+MIX = 0.7071067811865476  # PX4's normalised quad-X roll/pitch allocation coefficient
+YAW_MIX = 1.0  # ... and yaw's (ControlAllocationPseudoInverse: yaw column scaled by its max)
 ROLL_SIGN = (-1.0, 1.0, 1.0, -1.0)
 PITCH_SIGN = (1.0, -1.0, 1.0, -1.0)
 YAW_SIGN = (1.0, 1.0, -1.0, -1.0)
-I_FADE_RATE = math.radians(400.0)  # rate error at which the rate integrator stops
-I_FADE_SHARE = 0.5  # ... or at this share of the axis' rate limit, if lower
+I_FADE_RATE = math.radians(400.0)  # rate error at which the rate integrator stops (PX4)
 TILT_FF_TAU = 0.02  # s, low-pass on the tilt-rate feed-forward
 
 
@@ -86,9 +91,9 @@ def yaw_setpoint(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray, d
             rate = math.copysign(lim, err)
         else:
             step = err
-    else:
-        step = rate * dt
-    c[C_YAW_SP] = wrap_pi(ys + step)
+        c[C_YAW_SP] = wrap_pi(ys + step)
+    else:  # no heading control: the current yaw is the setpoint (PX4)
+        c[C_YAW_SP] = qyaw(x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3])
     c[C_YAWRATE_FF] = rate
 
 
@@ -176,7 +181,6 @@ def attitude_control(x: np.ndarray, c: np.ndarray, mc: np.ndarray, dt: float) ->
 def rate_control(x: np.ndarray, c: np.ndarray, mc: np.ndarray, dt: float) -> tuple:
     """RateControl::update: normalised roll, pitch, yaw torques from the body-rate error."""
     out = np.zeros(3)
-    lims = rate_limits(mc)
     for i in range(3):
         base = P.MC_ROLLRATE_P + P.MC_RATE_BLOCK * i
         kp, ki, kd = mc[base], mc[base + 1], mc[base + 2]
@@ -185,12 +189,17 @@ def rate_control(x: np.ndarray, c: np.ndarray, mc: np.ndarray, dt: float) -> tup
         err = rate_sp - x[RATE + i]
         out[i] = k * kp * err + c[C_RATE_INT + i] - k * kd * x[RATE_DOT + i] + kff * rate_sp
         if x[GROUNDED] < 0.5:
-            # PX4 fades the integrator out for large errors (400 deg/s); fading by half the
-            # rate limit as well keeps a rate step from winding it up past the limit
-            fade = err / min(I_FADE_RATE, I_FADE_SHARE * lims[i])
+            # PX4 fades the integrator out for large errors (400 deg/s)
+            fade = err / I_FADE_RATE
             fade = max(0.0, 1.0 - fade * fade)
             c[C_RATE_INT + i] = clamp(c[C_RATE_INT + i] + fade * k * ki * err * dt, -ilim, ilim)
-    return out[0], out[1], out[2]
+    cutoff = mc[P.MC_YAW_TQ_CUTOFF]
+    if cutoff > 0.01:  # PX4's AlphaFilter on the yaw torque
+        alpha = dt / (dt + 1.0 / (2.0 * math.pi * cutoff))
+        c[C_YAW_TQ] += alpha * (out[2] - c[C_YAW_TQ])
+    else:
+        c[C_YAW_TQ] = out[2]
+    return out[0], out[1], c[C_YAW_TQ]
 
 
 @kernel
@@ -206,14 +215,14 @@ def mix(c: np.ndarray, thrust: float, roll: float, pitch: float, yaw: float) -> 
     thrust = clamp(thrust, -lo, 1.0 - hi)
     scale = 1.0
     for i in range(4):
-        y = MIX * yaw * YAW_SIGN[i]
+        y = YAW_MIX * yaw * YAW_SIGN[i]
         base = thrust + rp[i]
         if base + y > 1.0:
             scale = min(scale, (1.0 - base) / y)
         elif base + y < 0.0:
             scale = min(scale, -base / y)
     for i in range(4):
-        u = thrust + rp[i] + scale * MIX * yaw * YAW_SIGN[i]
+        u = thrust + rp[i] + scale * YAW_MIX * yaw * YAW_SIGN[i]
         c[C_MOTOR_SP + i] = clamp(u, 0.0, 1.0)
 
 

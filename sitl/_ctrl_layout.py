@@ -1,9 +1,10 @@
 """Flat-array layouts shared by the jitted controller stages (setpoint and controller memory)."""
 
 # Setpoint array (local NED, NaN = not set): position, velocity, acceleration, yaw, yaw rate,
-# and the age of the setpoint (s since its value last changed; advanced by the kernel).
-SP_POS, SP_VEL, SP_ACC, SP_YAW, SP_YAWRATE, SP_AGE = 0, 3, 6, 9, 10, 11
-SP_SIZE = 12
+# 1.0 if position-/velocity-only parts are smoothed (auto modes) or 0.0 if flown as given
+# (offboard), and the age of the setpoint (s since its value last changed; set by the kernel).
+SP_POS, SP_VEL, SP_ACC, SP_YAW, SP_YAWRATE, SP_SMOOTH, SP_AGE = 0, 3, 6, 9, 10, 11, 12
+SP_SIZE = 13
 
 # Controller memory: integrators, smoothed setpoints and the last outputs (for telemetry).
 C_VEL_INT = 0  # 3, velocity integrator (m/s^2)
@@ -19,4 +20,5 @@ C_YAWRATE_FF = 27  # yaw-rate feed-forward of this step
 C_ZD_PREV = 28  # 3, thrust axis of the previous attitude setpoint (world)
 C_TILT_FF = 31  # 3, filtered rate of that axis (world, rad/s)
 C_SLEW_ACC = 34  # 3, acceleration of the smoothed velocity setpoint
-CTRL_SIZE = 37
+C_YAW_TQ = 37  # yaw torque after the MC_YAW_TQ_CUTOFF low-pass
+CTRL_SIZE = 38

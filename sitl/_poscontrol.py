@@ -1,16 +1,16 @@
 """PX4 mc_pos_control, jitted: setpoint -> velocity setpoint -> velocity PID -> thrust vector.
 
-Per axis group (horizontal x/y, vertical z) the set components choose the mode, as PX4 does
-for SET_POSITION_TARGET_LOCAL_NED:
-- a trajectory sample: position + velocity (+ acceleration), or velocity + acceleration, is
-  flown as given, velocity and acceleration as feed-forward, velocity capped at
-  MPC_XY_VEL_MAX / MPC_Z_VEL_MAX_UP / MPC_Z_VEL_MAX_DN;
-- acceleration only: open-loop acceleration;
-- position only: a go-to at up to MPC_XY_CRUISE, braking in time, the velocity slewed at
-  MPC_ACC_HOR (vertical: MPC_Z_VEL_MAX_*, MPC_ACC_UP_MAX, MPC_ACC_DOWN_MAX);
-- velocity only: the velocity setpoint, capped, smoothed with MPC_ACC_HOR_MAX and
-  MPC_JERK_MAX (vertical: MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX);
-- nothing: brake to zero velocity, as velocity-only.
+Per axis group (horizontal x/y, vertical z) the set components choose the mode:
+- as given (PositionControl.cpp, what PX4 does with every offboard trajectory_setpoint, and
+  here with any position + velocity (+ acceleration) or velocity + acceleration sample):
+  velocity setpoint = velocity + MPC_XY_P / MPC_Z_P times the position error, capped at
+  MPC_XY_VEL_MAX / MPC_Z_VEL_MAX_UP / MPC_Z_VEL_MAX_DN, acceleration as feed-forward;
+  acceleration only: open-loop acceleration;
+- smoothed (setpoints of the auto modes, PX4's flight tasks): position only is a go-to at up
+  to MPC_XY_CRUISE, braking in time, the velocity slewed at MPC_ACC_HOR (vertical:
+  MPC_Z_VEL_MAX_*, MPC_ACC_UP_MAX, MPC_ACC_DOWN_MAX); velocity only is capped and smoothed
+  with MPC_ACC_HOR_MAX and MPC_JERK_MAX (vertical: MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX);
+- nothing: brake to zero velocity, as a smoothed velocity-only setpoint.
 The velocity PID (plus a drag feed-forward, SWV_DRAG_FF), thrust projection, tilt limit,
 vertical-priority saturation and the anti-windup follow PositionControl.cpp.
 """
@@ -30,6 +30,7 @@ from sitl._ctrl_layout import (
     C_VEL_SP,
     SP_ACC,
     SP_POS,
+    SP_SMOOTH,
     SP_VEL,
 )
 from sitl._jit import kernel
@@ -45,9 +46,11 @@ def _goto_speed(dist: float, gain: float, vmax: float, acc: float) -> float:
 
 
 @kernel
-def _is_trajectory(has_pos: bool, has_vel: bool, has_acc: bool) -> bool:
-    """A trajectory sample (flown as given, not smoothed): position or acceleration with a
-    velocity, or an acceleration alone."""
+def _as_given(has_pos: bool, has_vel: bool, has_acc: bool, smooth: bool) -> bool:
+    """Flown as given (not smoothed): anything set when not smoothing; else a trajectory
+    sample, position or acceleration with a velocity, or an acceleration alone."""
+    if not smooth:
+        return has_pos or has_vel or has_acc
     return (has_vel and (has_pos or has_acc)) or (has_acc and not has_pos and not has_vel)
 
 
@@ -58,12 +61,12 @@ def _horizontal_velocity(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.nd
     has_vel = math.isfinite(sp[SP_VEL]) and math.isfinite(sp[SP_VEL + 1])
     has_acc = math.isfinite(sp[SP_ACC]) and math.isfinite(sp[SP_ACC + 1])
     vmax = mc[P.MPC_XY_VEL_MAX]
-    if _is_trajectory(has_pos, has_vel, has_acc):
+    if _as_given(has_pos, has_vel, has_acc, sp[SP_SMOOTH] > 0.5):
         ax, ay = (sp[SP_ACC], sp[SP_ACC + 1]) if has_acc else (0.0, 0.0)
         c[C_SLEW_ACC], c[C_SLEW_ACC + 1] = ax, ay  # a later smoothed setpoint starts here
-        if not has_vel:
+        if not (has_vel or has_pos):
             return math.nan, math.nan, ax, ay
-        vx, vy = sp[SP_VEL], sp[SP_VEL + 1]
+        vx, vy = (sp[SP_VEL], sp[SP_VEL + 1]) if has_vel else (0.0, 0.0)
         if has_pos:
             vx += mc[P.MPC_XY_P] * (sp[SP_POS] - x[POS])
             vy += mc[P.MPC_XY_P] * (sp[SP_POS + 1] - x[POS + 1])
@@ -93,12 +96,12 @@ def _vertical_velocity(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndar
     has_acc = math.isfinite(sp[SP_ACC + 2])
     up, down = mc[P.MPC_Z_VEL_MAX_UP], mc[P.MPC_Z_VEL_MAX_DN]
     acc_up, acc_down = mc[P.MPC_ACC_UP_MAX], mc[P.MPC_ACC_DOWN_MAX]
-    if _is_trajectory(has_pos, has_vel, has_acc):
+    if _as_given(has_pos, has_vel, has_acc, sp[SP_SMOOTH] > 0.5):
         az = sp[SP_ACC + 2] if has_acc else 0.0
         c[C_SLEW_ACC + 2] = az
-        if not has_vel:
+        if not (has_vel or has_pos):
             return math.nan, az
-        vz = sp[SP_VEL + 2]
+        vz = sp[SP_VEL + 2] if has_vel else 0.0
         if has_pos:
             vz += mc[P.MPC_Z_P] * (sp[SP_POS + 2] - x[POS + 2])
         return min(max(vz, -up), down), az

@@ -59,11 +59,15 @@ def _vec3(v: Vec3, name: str) -> Vec3:
 
 @dataclass(frozen=True)
 class Setpoint:
-    """An offboard trajectory setpoint in local NED; NaN marks a component as not set.
+    """A trajectory setpoint in local NED; NaN marks a component as not set.
 
     Position set: position control, velocity and acceleration are feed-forward. Only
     velocity: velocity control. Only acceleration: acceleration control. The horizontal and
     vertical axes choose independently (e.g. horizontal velocity at a fixed altitude).
+    `smooth`: a position-only or velocity-only part is smoothed, as PX4's auto modes plan
+    their goto (MPC_XY_CRUISE, MPC_ACC_HOR, ...); False flies it as PX4 flies an offboard
+    trajectory_setpoint, straight into the position/velocity PID. Yaw NaN: no heading
+    control (PX4 takes the current heading as the yaw setpoint), only the yaw rate.
     """
 
     position: Vec3 = NAN3
@@ -71,12 +75,14 @@ class Setpoint:
     acceleration: Vec3 = NAN3
     yaw: float = math.nan
     yaw_rate: float = math.nan
+    smooth: bool = True
 
     def __post_init__(self) -> None:
         for name in ("position", "velocity", "acceleration"):
             object.__setattr__(self, name, _vec3(getattr(self, name), name))
         object.__setattr__(self, "yaw", float(self.yaw))
         object.__setattr__(self, "yaw_rate", float(self.yaw_rate))
+        object.__setattr__(self, "smooth", bool(self.smooth))
         values = (*self.position, *self.velocity, *self.acceleration, self.yaw, self.yaw_rate)
         if any(math.isinf(v) for v in values):
             raise ValueError(f"setpoint components must be finite or NaN, got {values!r}")
@@ -100,6 +106,7 @@ class Setpoint:
         """Decode SET_POSITION_TARGET_LOCAL_NED fields; ignored fields become NaN.
 
         PX4 does not support force setpoints: with FORCE_SET the afx..afz fields are dropped.
+        Offboard setpoints are flown as given (PX4 smooths none of them).
         """
 
         def pick(bit: int, value: float) -> float:
@@ -114,6 +121,7 @@ class Setpoint:
             else (pick(IGNORE_AX, afx), pick(IGNORE_AY, afy), pick(IGNORE_AZ, afz)),
             yaw=pick(IGNORE_YAW, yaw),
             yaw_rate=pick(IGNORE_YAW_RATE, yaw_rate),
+            smooth=False,
         )
 
     @classmethod
@@ -129,7 +137,15 @@ class Setpoint:
     def as_array(self) -> np.ndarray:
         """The flat float64 array the jitted controller reads."""
         return np.array(
-            (*self.position, *self.velocity, *self.acceleration, self.yaw, self.yaw_rate, 0.0),
+            (
+                *self.position,
+                *self.velocity,
+                *self.acceleration,
+                self.yaw,
+                self.yaw_rate,
+                1.0 if self.smooth else 0.0,
+                0.0,
+            ),
             dtype=np.float64,
         )
 

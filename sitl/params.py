@@ -3,8 +3,8 @@
 `SihParams` describes the simulated airframe (PX4's simulator_sih), `McParams` the
 multicopter controller cascade. PX4 stores angles and angular rates of the MPC_/MC_ limits in
 degrees (MPC_TILTMAX_AIR, MPC_YAWRAUTO_MAX, MC_*RATE_MAX): so do we. Two defaults differ
-from PX4's, tuned for the SIH airframe (MC_YAWRATE_P, MC_YAWRATE_FF), and three SWV_*
-parameters are swerve's own feed-forwards (PX4 has none of the kind; 0 turns each off).
+and gains are PX4's (v1.17, checked against a real PX4 SIH); three SWV_* parameters are
+swerve's own feed-forwards, off by default as PX4 has none of the kind.
 The jitted controller reads `McParams` from a flat float64 array; its index constants follow
 the field order and are checked against it by the tests.
 """
@@ -70,8 +70,8 @@ class McParams:
     MPC_Z_VEL_MAX_UP: float = bounded(3.0, gt=0)
     MPC_Z_VEL_MAX_DN: float = bounded(1.5, gt=0)
     MPC_YAWRAUTO_MAX: float = bounded(60.0, gt=0)  # deg/s
-    MC_ROLL_P: float = bounded(6.5, ge=0)
-    MC_PITCH_P: float = bounded(6.5, ge=0)
+    MC_ROLL_P: float = bounded(4.0, ge=0)
+    MC_PITCH_P: float = bounded(4.0, ge=0)
     MC_YAW_P: float = bounded(2.8, ge=0)
     MC_YAW_WEIGHT: float = bounded(0.4, gt=0)
     MC_ROLLRATE_MAX: float = bounded(220.0, gt=0)  # deg/s
@@ -89,27 +89,26 @@ class McParams:
     MC_PITCHRATE_FF: float = bounded(0.0, ge=0)
     MC_PITCHRATE_K: float = bounded(1.0, ge=0)
     MC_PR_INT_LIM: float = bounded(0.3, ge=0)
-    # Tuned for the SIH airframe (PX4: P 0.2, FF 0): its small yaw authority and SIH_KDW
-    # damping made yaw lag ~15 deg behind a 1.2 rad/s ramp and overshoot steps by 11 deg;
-    # now ~0.1 deg and ~3 deg.
-    MC_YAWRATE_P: float = bounded(0.6, ge=0)
+    MC_YAWRATE_P: float = bounded(0.2, ge=0)
     MC_YAWRATE_I: float = bounded(0.1, ge=0)
     MC_YAWRATE_D: float = bounded(0.0, ge=0)
-    MC_YAWRATE_FF: float = bounded(0.09, ge=0)
+    MC_YAWRATE_FF: float = bounded(0.0, ge=0)
     MC_YAWRATE_K: float = bounded(1.0, ge=0)
     MC_YR_INT_LIM: float = bounded(0.3, ge=0)
     # swerve's own (PX4 has no such parameter): acceleration feed-forward per m/s of velocity
     # setpoint that cancels the airframe's linear drag (SIH_KDV / SIH_MASS), so trajectories
-    # are tracked without waiting for the velocity integrator. 0 gives PX4's behaviour.
-    SWV_DRAG_FF: float = bounded(1.0, ge=0)  # 1/s
+    # are tracked without waiting for the velocity integrator. 0 (default) is PX4's behaviour.
+    SWV_DRAG_FF: float = bounded(0.0, ge=0)  # 1/s
     # swerve's own: a position+velocity(+acceleration) setpoint is a sample of a trajectory;
     # between samples it is extrapolated (constant acceleration) for at most this long, so a
     # 10 Hz stream is followed as smoothly as a 250 Hz one. 0 holds it as PX4 does.
     SWV_SP_EXTRAP: float = bounded(0.5, ge=0)  # s
     # swerve's own: share of the attitude setpoint's tilt rate fed forward to the rate
     # controller (PX4 feeds forward only the yaw rate), removing the attitude P loop's lag
-    # behind a turning thrust vector. 0 gives PX4's behaviour.
-    SWV_ATT_FF: float = bounded(1.0, ge=0)
+    # behind a turning thrust vector. 0 (default) is PX4's behaviour.
+    SWV_ATT_FF: float = bounded(0.0, ge=0)
+    # first-order low-pass on the yaw torque (mc_rate_control, PX4 v1.15+); 0 turns it off
+    MC_YAW_TQ_CUTOFF: float = bounded(2.0, ge=0)  # Hz
 
 
 # Index constants into the flat array of `mc_array` (field order).
@@ -123,7 +122,7 @@ MPC_YAWRAUTO_MAX, MC_ROLL_P, MC_PITCH_P, MC_YAW_P, MC_YAW_WEIGHT = range(22, 27)
 MC_ROLLRATE_MAX, MC_PITCHRATE_MAX, MC_YAWRATE_MAX = range(27, 30)
 MC_ROLLRATE_P = 30  # then _I, _D, _FF, _K, MC_RR_INT_LIM; pitch from 36, yaw from 42
 MC_RATE_BLOCK = 6  # fields per axis in the rate-controller block
-SWV_DRAG_FF, SWV_SP_EXTRAP, SWV_ATT_FF = 48, 49, 50
+SWV_DRAG_FF, SWV_SP_EXTRAP, SWV_ATT_FF, MC_YAW_TQ_CUTOFF = 48, 49, 50, 51
 
 SIH_NAMES: tuple[str, ...] = tuple(f.name for f in fields(SihParams))
 MC_NAMES: tuple[str, ...] = tuple(f.name for f in fields(McParams))

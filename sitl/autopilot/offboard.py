@@ -72,6 +72,7 @@ def setpoint_from_message(msg: Any, position: Vec3, yaw: float) -> Setpoint | No
         acceleration=_rotate(sp.acceleration, yaw) if body else sp.acceleration,
         yaw=sp.yaw,
         yaw_rate=sp.yaw_rate,
+        smooth=sp.smooth,
     )
 
 
