@@ -1,5 +1,6 @@
-"""`swerve sitl` benchmarks: real-time factor and CPU at --speed 50 with every stream on, and
-command-to-ACK / setpoint-to-physics latency on loopback.
+"""`swerve sitl` benchmarks: start-up (first HEARTBEAT and ready-to-arm after launch, with a
+cold and a warm numba cache), real-time factor and CPU at --speed 50 with every stream on,
+and command-to-ACK / setpoint-to-physics latency on loopback.
 
 Run: ``.venv/bin/python -m benchmarks.bench_sitl``. Uses SITL instance 16 (ports 14596/18586,
 client port 14556, GCS target 14666).
@@ -13,6 +14,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -66,6 +68,70 @@ class Client:
 
     def close(self) -> None:
         self.sock.close()
+
+
+PREARM_CHECK = 0x10000000  # SYS_STATUS health bit MAVSDK reads as is_armable
+
+
+def _startup_once(env: dict[str, str]) -> tuple[float, float]:
+    """Wall seconds from launch to the first HEARTBEAT and to an accepted ARM."""
+    client = Client(CLIENT_PORT, SITL_PORT)
+    cmd = [str(SWERVE), "sitl", "--instance", str(INSTANCE), "--gcs-port", str(GCS_PORT)]
+    start = time.monotonic()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    first_hb = ready = math.nan
+    next_arm = 0.0
+    try:
+        while time.monotonic() - start < 60.0 and math.isnan(ready):
+            now = time.monotonic()
+            if not math.isnan(first_hb) and now >= next_arm:
+                client.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+                next_arm = now + 0.05
+            try:
+                data = client.sock.recv(65535)
+            except TimeoutError:
+                continue
+            for msg in client.parser.parse_buffer(data) or []:
+                kind = msg.get_type()
+                if kind == "HEARTBEAT" and math.isnan(first_hb):
+                    first_hb = time.monotonic() - start
+                elif (
+                    kind == "COMMAND_ACK"
+                    and msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+                    and msg.result == mavlink.MAV_RESULT_ACCEPTED
+                ):
+                    ready = time.monotonic() - start
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(10)
+        client.close()
+    return first_hb, ready
+
+
+def bench_startup(runs: int = 3) -> None:
+    """Cold: numba's cache directory empty (a fresh clone); warm: the installed cache."""
+    warm_env = dict(os.environ)
+    figures = {}
+    for label in ("cold", "warm"):
+        hbs, readies = [], []
+        for _ in range(runs):
+            env = dict(warm_env)
+            with tempfile.TemporaryDirectory() as cache:
+                if label == "cold":
+                    env["NUMBA_CACHE_DIR"] = cache
+                hb, ready = _startup_once(env)
+            hbs.append(hb)
+            readies.append(ready)
+        figures[label] = (float(np.median(hbs)), float(np.median(readies)))
+        print(
+            f"start-up, {label} numba cache: first HEARTBEAT {np.median(hbs):5.2f} s "
+            f"(worst {max(hbs):5.2f}, target < 1 s), ready to arm {np.median(readies):5.2f} s "
+            f"(worst {max(readies):5.2f}, target < 3 s; PX4 SITL ~10 s)"
+        )
+    print(
+        f"cold / warm: first HEARTBEAT x{figures['cold'][0] / figures['warm'][0]:.2f}, "
+        f"ready to arm x{figures['cold'][1] / figures['warm'][1]:.2f}"
+    )
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -176,6 +242,7 @@ def _summary(s: np.ndarray) -> str:
 
 
 def main() -> None:
+    bench_startup()
     bench_speed()
     bench_latency()
 

@@ -25,6 +25,7 @@ KERNEL_SOURCES = (
     "_smoothing.py",
     "_poscontrol.py",
     "_attcontrol.py",
+    "estimator.py",
     "control.py",
     "vehicle.py",
 )

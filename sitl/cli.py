@@ -61,7 +61,7 @@ def _parse_params(items: list[str]) -> dict[str, float]:
 
 
 def run_sitl(args: argparse.Namespace) -> int:
-    import signal
+    """Check the arguments, heartbeat (sitl.boot), then load the flight kernels and fly."""
     import sys
 
     from bridge.errors import SwerveError
@@ -76,9 +76,30 @@ def run_sitl(args: argparse.Namespace) -> int:
     # The scenario is checked before the simulator's heavy imports, so a bad file fails fast.
     scenario, which = scenario_from_arg(args.scenario, args.seed)
     params = _parse_params(args.param)
+    if args.follow:
+        from sitl.perception_pub import run_follow
 
+        print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
+        return run_follow(scenario, args.follow, args.instance, args.zenoh, args.router)
+    from sitl.boot import BootBeacon
+    from sitl.endpoint import instance_links, signing_secret
+
+    key = signing_secret(args.signing_key) if args.signing_key is not None else None
+    beacon = BootBeacon(
+        instance_links(args.instance, args.bind, args.gcs_port), 1 + args.instance, key
+    )
+    try:
+        return _run(args, beacon, scenario, which, params)
+    finally:
+        beacon.close()
+
+
+def _run(args: argparse.Namespace, beacon: Any, scenario: Any, which: str, params: dict) -> int:
+    import signal
+    import sys
+
+    from bridge.errors import SwerveError
     from sitl.autopilot.geo import Home, parse_home
-    from sitl.endpoint import signing_secret
     from sitl.node import NodeConfig, SitlNode
 
     config = NodeConfig(
@@ -88,15 +109,10 @@ def run_sitl(args: argparse.Namespace) -> int:
         lockstep_timeout=args.lockstep_timeout,
         bind=args.bind,
         gcs_port=args.gcs_port,
-        signing_key=signing_secret(args.signing_key) if args.signing_key is not None else None,
+        signing_key=beacon.signing_key,
         home=parse_home(args.home) if args.home else Home(),
     )
-    if args.follow:
-        from sitl.perception_pub import run_follow
-
-        print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
-        return run_follow(scenario, args.follow, args.instance, args.zenoh, args.router)
-    node = SitlNode(scenario, config)
+    node = SitlNode(scenario, config, beacon.sockets)
     perception = recorder = None
     try:
         from sitl.perception_pub import PerceptionService
@@ -112,6 +128,7 @@ def run_sitl(args: argparse.Namespace) -> int:
             signal.signal(sig, lambda *_: node.stop())
         print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
         print(node.banner(), flush=True)
+        beacon.stop()  # the node heartbeats from here on
         node.run()
         print(node.summary(), file=sys.stderr, flush=True)
     finally:

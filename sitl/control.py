@@ -31,6 +31,7 @@ from sitl._ctrl_layout import (
 from sitl._jit import kernel
 from sitl._poscontrol import position_control
 from sitl._quat import qyaw, wrap_pi
+from sitl.estimator import flown_state
 from sitl.physics import GROUNDED, POS, QUAT
 
 Vec3 = tuple[float, float, float]
@@ -222,12 +223,18 @@ def ground_idle(x: np.ndarray, c: np.ndarray, mc: np.ndarray) -> None:
 
 
 @kernel
-def controller_step(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray, dt: float):
-    """One pass of the whole cascade: setpoint `sp` -> motor commands in `c`; ages `sp`."""
+def controller_step(
+    x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray, dt: float, e: np.ndarray
+):
+    """One pass of the whole cascade: setpoint `sp` -> motor commands in `c`; ages `sp`.
+
+    The position controller flies the estimate in `e` (sitl.estimator), the attitude and
+    rate controllers the true attitude and rates (EKF2's attitude is as good as the truth).
+    """
     eff = extrapolate(sp, mc)
     if x[GROUNDED] > 0.5 and not wants_takeoff(x, eff):
         ground_idle(x, c, mc)
     else:
-        position_control(x, c, eff, mc, dt)
+        position_control(flown_state(x, e, mc), c, eff, mc, dt)
         attitude_rate_control(x, c, eff, mc, dt)
     sp[SP_AGE] += dt

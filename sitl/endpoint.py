@@ -182,25 +182,39 @@ class LinkStats:
     by_type: dict[str, int] = field(default_factory=dict)
 
 
+def bind_link_socket(config: LinkConfig) -> socket.socket:
+    """The UDP socket of a link, bound to its port (a one-line error if it cannot be)."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind(config.bind)
+    except OSError as exc:
+        sock.close()
+        host, port = config.bind
+        reason = "port in use" if exc.errno == errno.EADDRINUSE else exc.strerror
+        raise SwerveError(
+            f"sitl: {config.name} link: cannot bind {host}:{port}, {reason}"
+        ) from None
+    return sock
+
+
 class MavlinkLink:
-    """A bound, non-blocking UDP socket with its own MAVLink parser, sequence and signing."""
+    """A bound, non-blocking UDP socket with its own MAVLink parser, sequence and signing.
+
+    `sock`: a socket already bound for this link (start-up heartbeats used it; what clients
+    sent meanwhile is still in its buffer).
+    """
 
     def __init__(
-        self, config: LinkConfig, system_id: int, signing_key: bytes | None = None
+        self,
+        config: LinkConfig,
+        system_id: int,
+        signing_key: bytes | None = None,
+        sock: socket.socket | None = None,
     ) -> None:
         self.config = config
         self.stats = LinkStats()
         self.remote = config.remote
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        try:
-            self.sock.bind(config.bind)
-        except OSError as exc:
-            self.sock.close()
-            host, port = config.bind
-            reason = "port in use" if exc.errno == errno.EADDRINUSE else exc.strerror
-            raise SwerveError(
-                f"sitl: {config.name} link: cannot bind {host}:{port}, {reason}"
-            ) from None
+        self.sock = sock if sock is not None else bind_link_socket(config)
         self.sock.setblocking(False)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self.mav = VerifyFirstMAVLink(None, srcSystem=system_id, srcComponent=1)

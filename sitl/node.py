@@ -32,6 +32,7 @@ from sitl.autopilot.streams import API_RATES, GCS_RATES
 from sitl.autopilot.telemetry import BUILDERS
 from sitl.clock import LockstepClock, RealTimeClock
 from sitl.endpoint import MavlinkLink, instance_links
+from sitl.params import McParams
 from sitl.simulation import PHYSICS_US, Simulation, StepInfo
 
 MAX_CHUNK_US = 20_000  # the commander runs at least at 50 Hz of simulation time
@@ -66,17 +67,25 @@ class NodeStats:
 class SitlNode:
     """A running `swerve sitl`: build it, `run()` it, `stop()` it from a signal handler."""
 
-    def __init__(self, scenario: Scenario, config: NodeConfig | None = None) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        config: NodeConfig | None = None,
+        sockets: list[Any] | None = None,
+    ) -> None:
+        """`sockets`: the links' sockets, already bound (by sitl.boot's start-up heartbeat)."""
         config = config or NodeConfig()
         self.config = config
-        self.sim = Simulation(scenario)
+        # PX4 SITL flies and publishes EKF2's estimate: so does `swerve sitl` (SWV_EST_EKF2)
+        self.sim = Simulation(scenario, mc=McParams(SWV_EST_EKF2=1.0))
         self.sim.warm_up()
         system_id = 1 + config.instance
         link_configs = instance_links(config.instance, config.bind, config.gcs_port)
+        socks = sockets or [None] * len(link_configs)
         self.links: list[MavlinkLink] = []
         try:
-            for lc in link_configs:
-                self.links.append(MavlinkLink(lc, system_id, config.signing_key))
+            for lc, sock in zip(link_configs, socks, strict=True):
+                self.links.append(MavlinkLink(lc, system_id, config.signing_key, sock))
         except BaseException:
             self.close()
             raise

@@ -109,6 +109,10 @@ class McParams:
     SWV_ATT_FF: float = bounded(0.0, ge=0)
     # first-order low-pass on the yaw torque (mc_rate_control, PX4 v1.15+); 0 turns it off
     MC_YAW_TQ_CUTOFF: float = bounded(2.0, ge=0)  # Hz
+    # swerve's own: 1 flies and publishes an EKF2-like estimate (sitl.estimator: PX4 SIH's
+    # low velocity read-out, position trail and hover noise), 0 the truth. `swerve sitl`
+    # turns it on, as PX4 SITL runs EKF2; the shipped datasets fly without it.
+    SWV_EST_EKF2: float = bounded(0.0, ge=0)
 
 
 # Index constants into the flat array of `mc_array` (field order).
@@ -122,7 +126,7 @@ MPC_YAWRAUTO_MAX, MC_ROLL_P, MC_PITCH_P, MC_YAW_P, MC_YAW_WEIGHT = range(22, 27)
 MC_ROLLRATE_MAX, MC_PITCHRATE_MAX, MC_YAWRATE_MAX = range(27, 30)
 MC_ROLLRATE_P = 30  # then _I, _D, _FF, _K, MC_RR_INT_LIM; pitch from 36, yaw from 42
 MC_RATE_BLOCK = 6  # fields per axis in the rate-controller block
-SWV_DRAG_FF, SWV_SP_EXTRAP, SWV_ATT_FF, MC_YAW_TQ_CUTOFF = 48, 49, 50, 51
+SWV_DRAG_FF, SWV_SP_EXTRAP, SWV_ATT_FF, MC_YAW_TQ_CUTOFF, SWV_EST_EKF2 = 48, 49, 50, 51, 52
 
 SIH_NAMES: tuple[str, ...] = tuple(f.name for f in fields(SihParams))
 MC_NAMES: tuple[str, ...] = tuple(f.name for f in fields(McParams))

@@ -5,7 +5,9 @@ Three offboard tests from a 3 m hover, SET_POSITION_TARGET_LOCAL_NED at 20 Hz in
 10 s) and `yaw` (yaw rate 1 rad/s with the position held, 3 s, then yaw rate 0 for 4 s).
 `figures` turns a flight's time series into the figures PX4's recordings carry; the parity
 suite flies the same commands on swerve (in process with `fly_in_process`, or over MAVLink)
-and checks each figure against PX4's run-to-run spread widened by BAND_SLACK.
+and checks each figure against PX4's run-to-run spread widened by BAND_SLACK: the true
+flight against SIH's ground truth, and what a client sees (LOCAL_POSITION_NED, the estimate
+of sitl.estimator) against what PX4 published ("vel2 client", "pos10 client").
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from sitl.control import Setpoint
+from sitl.params import McParams
 from sitl.stepresponse import decay_time, step_figures, window_mean
 from sitl.vehicle import Vehicle, VehicleState
 
@@ -109,13 +112,18 @@ def trace_from_states(times: list[float], states: list[VehicleState]) -> Trace:
     )
 
 
-def fly_in_process(test: StepTest, vehicle: Vehicle | None = None) -> Trace:
-    """Fly `test` on a Vehicle (from a settled hover), sampled every physics step."""
-    v = vehicle or Vehicle(position=HOVER)
+SITL_PARAMS = McParams(SWV_EST_EKF2=1.0)  # as `swerve sitl` flies: on EKF2's estimate
+
+
+def fly_in_process(test: StepTest, vehicle: Vehicle | None = None) -> tuple[Trace, Trace]:
+    """Fly `test` on a Vehicle (from a settled hover), sampled every physics step: the true
+    flight and what a client sees (the published estimate)."""
+    v = vehicle or Vehicle(mc=SITL_PARAMS, position=HOVER)
     v.arm()
     v.step(HOLD, SETTLE_S - 1.0)
     times: list[float] = []
     states: list[VehicleState] = []
+    seen: list[VehicleState] = []
     t0 = v.time + 1.0
 
     def fly(sp: Setpoint, seconds: float) -> None:
@@ -123,11 +131,12 @@ def fly_in_process(test: StepTest, vehicle: Vehicle | None = None) -> Trace:
             v.step(sp, v.dt)
             times.append(v.time - t0)
             states.append(v.state)
+            seen.append(v.estimate)
 
     fly(HOLD, 1.0)
     for phase in test.phases:
         fly(phase.setpoint, phase.duration)
-    return trace_from_states(times, states)
+    return trace_from_states(times, states), trace_from_states(times, seen)
 
 
 Figures = dict[str, float]
@@ -214,8 +223,24 @@ FIGURE_NAMES: dict[str, tuple[str, ...]] = {
 }
 
 
+# What a client sees, compared with PX4's LOCAL_POSITION_NED (step_metrics.json "lpn").
+CLIENT_FIGURES: dict[str, dict[str, str]] = {  # our figure: its key in the recording
+    "vel2": {"t10_s": "t10_s", "t50_s": "t50_s", "steady_mps": "steady_state"},
+    "pos10": {"t10_s": "t10_s", "t50_s": "t50_s", "t90_s": "t90_s"},
+}
+
+
 def figures(test: str, trace: Trace) -> Figures:
     return FIGURES[test](trace)
+
+
+def swerve_figures(name: str, truth: Trace, seen: Trace) -> dict[str, Figures]:
+    """The figures of one flight as the parity table keys them (truth and client view)."""
+    out = {name: figures(name, truth)}
+    if name in CLIENT_FIGURES:
+        view = figures(name, seen)
+        out[f"{name} client"] = {k: view[k] for k in CLIENT_FIGURES[name]}
+    return out
 
 
 def _load_csv(path: Path) -> Trace:
@@ -236,6 +261,11 @@ def px4_figures(reference_dir: Path = REFERENCE_DIR) -> dict[str, list[Figures]]
     for test in ("vel2", "pos10"):
         out[test] = [
             figures(test, _load_csv(reference_dir / f"step_{test}{run}_groundtruth.csv"))
+            for run in RUNS
+        ]
+    for test, keys in CLIENT_FIGURES.items():
+        out[f"{test} client"] = [
+            {ours: metrics[f"{test}{run}"]["lpn"][theirs] for ours, theirs in keys.items()}
             for run in RUNS
         ]
     out["yaw"] = []

@@ -57,6 +57,7 @@ class VehicleView:
     def __init__(self, vehicle: VehicleBody) -> None:
         self._vehicle = vehicle
         self._state: VehicleState | None = None
+        self._estimate: VehicleState | None = None
 
     @property
     def model(self) -> str:
@@ -74,7 +75,16 @@ class VehicleView:
     def state(self) -> VehicleState:
         if self._state is None:
             self._state = self._vehicle.state
+            self._estimate = None
         return self._state
+
+    @property
+    def estimate(self) -> VehicleState:
+        """What the autopilot publishes (Vehicle.estimate), cached with the state."""
+        state = self.state
+        if self._estimate is None:
+            self._estimate = self._vehicle.estimate_of(state)
+        return self._estimate
 
     @property
     def armed(self) -> bool:

@@ -7,6 +7,7 @@ bits out: there is no wall clock and no randomness inside.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -15,6 +16,7 @@ import numpy as np
 from sitl._ctrl_layout import C_MOTOR_SP, C_YAW_SP, SP_ACC, SP_AGE, SP_POS, SP_VEL, SP_YAWRATE
 from sitl._jit import cached_entry
 from sitl.control import Setpoint, controller_memory, controller_step, hold, reset_memory
+from sitl.estimator import estimate_step, estimator_memory, published
 from sitl.params import McParams, SihParams, mc_array
 from sitl.physics import (
     ACC,
@@ -69,16 +71,18 @@ def _make_run(digest: str):
         dt: float,
         n: int,
         armed: bool,
+        e: np.ndarray,
     ) -> None:
-        """`n` steps of controller (if armed) and physics, in place on `x` and `c`."""
+        """`n` steps of controller (if armed), physics and estimator, in place."""
         if len(digest) == 0:  # the digest is in the closure, hence in the cache key
             return
         for _ in range(n):
             if armed:
-                controller_step(x, c, sp, mc, dt)
+                controller_step(x, c, sp, mc, dt, e)
             else:
                 reset_memory(c)
             sih_step(x, c[C_MOTOR_SP : C_MOTOR_SP + 4], air, dt)
+            estimate_step(x, e, mc, dt)
 
     return run
 
@@ -119,9 +123,12 @@ class Vehicle:
         position: Vec3 = (0.0, 0.0, 0.0),
         yaw: float = 0.0,
         rate_hz: int = 250,
+        seed: int = 0,
     ) -> None:
+        """`seed`: of the estimate's noise (SWV_EST_EKF2), so a flight repeats bit for bit."""
         if rate_hz <= 0:
             raise ValueError(f"rate_hz must be positive, got {rate_hz}")
+        self.seed = int(seed)
         self.rate_hz = int(rate_hz)
         self.dt = 1.0 / self.rate_hz
         self.set_params(sih, mc)
@@ -149,6 +156,7 @@ class Vehicle:
         """Back to rest at `position` (NED) heading `yaw`, disarmed, time zero."""
         self._x = initial_state(tuple(float(v) for v in position), float(yaw))
         self._c = controller_memory()
+        self._e = estimator_memory(self.seed)
         self._steps = 0
         self._armed = False
         self._sp = hold(tuple(float(v) for v in position), float(yaw)).as_array()
@@ -193,7 +201,7 @@ class Vehicle:
                 self._sp = new
         elif not _is_position_hold(self._sp):
             self._sp = hold(self._position(), self._yaw()).as_array()
-        _run(self._x, self._c, self._sp, self._air, self._mc_arr, self.dt, n, self._armed)
+        _run(self._x, self._c, self._sp, self._air, self._mc_arr, self.dt, n, self._armed, self._e)
         self._steps += n
 
     # -- telemetry -------------------------------------------------------------------------
@@ -205,6 +213,19 @@ class Vehicle:
         if math.isfinite(ys):
             return ys
         return _yaw_of(tuple(self._x[QUAT : QUAT + 4]))
+
+    @property
+    def estimate(self) -> VehicleState:
+        """The state as PX4 would publish it (LOCAL_POSITION_NED and the like): with
+        SWV_EST_EKF2 the estimate (sitl.estimator), else the truth."""
+        return self.estimate_of(self.state)
+
+    def estimate_of(self, state: VehicleState) -> VehicleState:
+        """`state` (this step's snapshot) with the published position and velocity."""
+        if self._mc.SWV_EST_EKF2 < 0.5:
+            return state
+        pos, vel = published(self._x, self._e, True)
+        return dataclasses.replace(state, position=pos, velocity=vel)  # type: ignore[arg-type]
 
     @property
     def state(self) -> VehicleState:

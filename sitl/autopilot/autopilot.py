@@ -202,12 +202,13 @@ class Autopilot:
 
     def _make_frame(self) -> TelemetryFrame:
         s = self.vehicle.state
+        seen = self.vehicle.estimate  # EKF2's output, as PX4 publishes it (SWV_EST_EKF2)
         c = self.commander
         t = c.target
         return TelemetryFrame(
             time_us=self._time_us,
-            position=s.position,
-            velocity=s.velocity,
+            position=seen.position,
+            velocity=seen.velocity,
             acceleration=s.acceleration,
             quaternion=s.attitude,
             rates=s.angular_velocity,

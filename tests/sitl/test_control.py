@@ -162,6 +162,8 @@ def manoeuvre(sih: SihParams, mc: McParams) -> np.ndarray:
 
 
 def perturbed(name: str, value: float) -> float:
+    if name == "SWV_EST_EKF2":  # a switch
+        return 1.0
     if name.endswith("_INT_LIM"):  # the rate integrators stay small in a clean flight
         return 0.01 * value
     return 0.2 * value if value != 0.0 else 0.005

@@ -13,15 +13,27 @@ from functools import cache
 import pytest
 
 from sitl import parity
-from sitl.parity import REFERENCE_DIR, TESTS, band, compare, figures, fly_in_process, px4_figures
+from sitl.parity import (
+    CLIENT_FIGURES,
+    REFERENCE_DIR,
+    TESTS,
+    band,
+    compare,
+    fly_in_process,
+    px4_figures,
+    swerve_figures,
+)
 
-# Figures that need the estimate in the loop (PX4 flies its EKF2 output, which reads low).
-KNOWN_OUT = {("vel2", "t90_s"), ("pos10", "overshoot_pct")}
+ROWS = [(t, f) for t in TESTS for f in parity.FIGURE_NAMES[t]] + [
+    (f"{t} client", f) for t, keys in CLIENT_FIGURES.items() for f in keys
+]
 
 
 @cache
 def _rows() -> dict[tuple[str, str], parity.Row]:
-    swerve = {name: figures(name, fly_in_process(test)) for name, test in TESTS.items()}
+    swerve: dict[str, parity.Figures] = {}
+    for name, test in TESTS.items():
+        swerve.update(swerve_figures(name, *fly_in_process(test)))
     return {(r.test, r.figure): r for r in compare(swerve, px4_figures())}
 
 
@@ -49,14 +61,9 @@ def test_band_is_the_spread_plus_fifteen_percent() -> None:
     assert band("overshoot_pct", [0.0, 0.0]) == pytest.approx((-1.0, 1.0))  # absolute floor
 
 
-@pytest.mark.parametrize(
-    ("test", "figure"),
-    [(t, f) for t in TESTS for f in parity.FIGURE_NAMES[t]],
-)
+@pytest.mark.parametrize(("test", "figure"), ROWS)
 def test_figure_is_inside_px4s_band(test: str, figure: str) -> None:
     row = _rows()[(test, figure)]
-    if (test, figure) in KNOWN_OUT:
-        pytest.xfail(f"{test} {figure}: {row.swerve:.3g} outside {row.low:.3g}..{row.high:.3g}")
     assert row.ok, (
         f"{test} {figure}: swerve {row.swerve:.3g}, PX4 band {row.low:.3g}..{row.high:.3g}"
     )
