@@ -95,6 +95,7 @@ RANGES: dict[str, Range] = {
     "MC_YAWRATE_FF": (0.0, 5.0),
     "MC_YAWRATE_K": (0.01, 5.0),
     "MC_YR_INT_LIM": (0.0, 5.0),
+    "MC_YAW_TQ_CUTOFF": (0.0, 10.0),  # Hz; 0 disables the filter
     # simulator_sih: PX4 gives @min 0 only; swerve bounds a small quadrotor
     "SIH_MASS": (0.1, 10.0),
     "SIH_IXX": (0.001, 1.0),
@@ -114,6 +115,7 @@ RANGES: dict[str, Range] = {
     "SWV_DRAG_FF": (0.0, 2.0),
     "SWV_SP_EXTRAP": (0.0, 2.0),
     "SWV_ATT_FF": (0.0, 2.0),
+    "SWV_EST_EKF2": (0.0, 1.0),  # a switch: 0 truth, 1 the EKF2-like estimate
 }
 
 
