@@ -24,8 +24,9 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         "--connect",
         metavar="URL",
         help="MAVSDK-style connection string (udpin://0.0.0.0:14540, udpout://, tcpout://, "
-        "serial:///dev/ttyACM0:921600) or `zenoh` for the fmu/in, fmu/out keys of "
-        "`swerve bridge`; default udpin://0.0.0.0:14540+INSTANCE",
+        "serial:///dev/ttyACM0:921600) or `zenoh` for PX4's ROS 2 topics (/fmu/in, /fmu/out "
+        "in rmw_zenoh form) of `swerve sitl`, `swerve bridge` or a PX4; default "
+        "udpin://0.0.0.0:14540+INSTANCE",
     )
     p.add_argument("--instance", type=int, default=0, help="vehicle instance I (ports +I, v<I>)")
     p.add_argument("--scenario", metavar="FILE", help="scenario YAML (map, goal, limits)")

@@ -8,10 +8,12 @@ import argparse
 def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "bridge",
-        help="MAVLink <-> Zenoh: fmu/out telemetry, fmu/in setpoints and commands",
-        description="Republish PX4 telemetry on swerve/<v>/fmu/out/{vehicle_odometry, "
-        "vehicle_status} and turn swerve/<v>/fmu/in/{trajectory_setpoint, vehicle_command} "
-        "into MAVLink. Each autopilot heard (sysid S) gets the namespace swerve/v<S-1>.",
+        help="MAVLink <-> Zenoh: any MAVLink PX4 as PX4's ROS 2 interface (rmw_zenoh form)",
+        description="Serve PX4's ROS 2 topics for every MAVLink PX4 heard: /fmu/out/"
+        "{vehicle_odometry, vehicle_status_v1, vehicle_local_position_v1, vehicle_attitude, "
+        "vehicle_land_detected, vehicle_command_ack, timesync_status} and /fmu/in/"
+        "{offboard_control_mode, trajectory_setpoint, vehicle_command}, as rmw_zenoh puts "
+        "them on Zenoh. Sysid S is PX4 instance S-1: namespace /px4_<S-1> (none for sysid 1).",
     )
     p.add_argument(
         "--connect",
@@ -30,6 +32,7 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         "--listen", metavar="ENDPOINT", help="hub endpoint to listen on (tcp/127.0.0.1:7447+I)"
     )
     p.add_argument("--router", metavar="ENDPOINT", help="use a zenohd router instead")
+    p.add_argument("--domain", type=int, default=0, help="ROS 2 domain id (default 0)")
     p.set_defaults(func=run_bridge_command)
 
 
@@ -39,8 +42,10 @@ def run_bridge_command(args: argparse.Namespace) -> int:
 
     from bridge.errors import SwerveError
     from bridge.mavlink_zenoh import run_bridge
+    from bridge.ros2.topics import check_domain
     from bridge.zenoh import SessionConfig, default_endpoint, open_session
 
+    check_domain(args.domain)
     urls = args.connect or [f"udpin://0.0.0.0:{14540 + args.instance}"]
     if args.zenoh:
         config = SessionConfig(connect=(args.zenoh,), router=args.router)
@@ -67,7 +72,8 @@ def run_bridge_command(args: argparse.Namespace) -> int:
             urls,
             session,
             stop,
-            on_vehicle=lambda v: print(f"bridge: vehicle swerve/{v}", flush=True),
+            domain=args.domain,
+            on_vehicle=lambda v: print(f"bridge: vehicle {v} (domain {args.domain})", flush=True),
             on_ready=lambda: print(
                 f"bridge: MAVLink {', '.join(urls)} <-> Zenoh {where}", flush=True
             ),
@@ -75,7 +81,7 @@ def run_bridge_command(args: argparse.Namespace) -> int:
     finally:
         session.close()
     print(
-        f"bridge: stopped; {stats.telemetry} odometry out, {stats.setpoints} setpoints and "
+        f"bridge: stopped; {stats.telemetry} telemetry out, {stats.setpoints} setpoints and "
         f"{stats.commands} commands in",
         flush=True,
     )

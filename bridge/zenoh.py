@@ -23,8 +23,7 @@ import zenoh
 
 from bridge.errors import SwerveError
 from bridge.schemas.codec import SchemaDecodeError
-from bridge.schemas.fmu import VehicleCommand, VehicleCommandAck
-from bridge.schemas.registry import VEHICLE_COMMAND, message_type, stamp_ns
+from bridge.schemas.registry import message_type, stamp_ns
 
 T = TypeVar("T")
 
@@ -259,38 +258,3 @@ def subscribe_raw(
         callback(str(sample.key_expr), sample.payload.to_bytes(), attachment_stamp(sample))
 
     return session.declare_subscriber(key_expr, zenoh.handlers.Callback(on_sample, on_done))
-
-
-def declare_command_queryable(
-    session: zenoh.Session,
-    vehicle: str,
-    handler: Callable[[VehicleCommand], VehicleCommandAck],
-) -> Any:
-    """Answer VehicleCommand queries on `.../fmu/in/vehicle_command` with the handler's ack."""
-    key = vehicle_key(vehicle, VEHICLE_COMMAND)
-
-    def on_query(query: zenoh.Query) -> None:
-        payload = query.payload
-        if payload is None:
-            query.reply_err(b"vehicle_command: empty query")
-            return
-        try:
-            command = VehicleCommand.from_json(payload.to_bytes())
-        except SchemaDecodeError as exc:
-            query.reply_err(str(exc).encode())
-            return
-        query.reply(key, handler(command).to_json())
-
-    return session.declare_queryable(key, on_query)
-
-
-def send_command(
-    session: zenoh.Session, vehicle: str, command: VehicleCommand, timeout: float = 1.0
-) -> VehicleCommandAck | None:
-    """Send a command through the bridge and wait for its ack (None: nobody answered)."""
-    key = vehicle_key(vehicle, VEHICLE_COMMAND)
-    replies = session.get(key, payload=command.to_json(), timeout=timeout)
-    for reply in replies:
-        if reply.ok is not None:
-            return VehicleCommandAck.from_json(reply.ok.payload.to_bytes())
-    return None

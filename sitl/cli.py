@@ -39,10 +39,27 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--zenoh", metavar="ENDPOINT", help="Zenoh endpoint (tcp/127.0.0.1:7447+I)")
     p.add_argument("--router", metavar="ENDPOINT", help="publish through a zenohd router instead")
     p.add_argument("--follow", metavar="URL", help="no own physics: sense around this autopilot")
+    add_ros2_arguments(p)
+    p.add_argument(
+        "--no-fmu",
+        action="store_true",
+        help="do not serve PX4's /fmu topics on Zenoh (when `swerve bridge` serves them)",
+    )
     from bridge.recorder import add_recording_arguments
 
     add_recording_arguments(p)
     p.set_defaults(func=run_sitl)
+
+
+def add_ros2_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--domain", type=int, default=0, help="ROS 2 domain id of the /fmu topics (default 0)"
+    )
+    p.add_argument(
+        "--namespace",
+        default=None,
+        help="ROS 2 namespace of the vehicle (default as PX4: none for instance 0, /px4_I)",
+    )
 
 
 def _parse_params(items: list[str]) -> dict[str, float]:
@@ -76,6 +93,9 @@ def run_sitl(args: argparse.Namespace) -> int:
     # The scenario is checked before the simulator's heavy imports, so a bad file fails fast.
     scenario, which = scenario_from_arg(args.scenario, args.seed)
     params = _parse_params(args.param)
+    from bridge.ros2.topics import Graph
+
+    graph = Graph.for_instance(args.instance, args.domain, args.namespace)
     if args.follow:
         from sitl.perception_pub import run_follow
 
@@ -89,12 +109,14 @@ def run_sitl(args: argparse.Namespace) -> int:
         instance_links(args.instance, args.bind, args.gcs_port), 1 + args.instance, key
     )
     try:
-        return _run(args, beacon, scenario, which, params)
+        return _run(args, beacon, scenario, which, params, graph)
     finally:
         beacon.close()
 
 
-def _run(args: argparse.Namespace, beacon: Any, scenario: Any, which: str, params: dict) -> int:
+def _run(
+    args: argparse.Namespace, beacon: Any, scenario: Any, which: str, params: dict, graph: Any
+) -> int:
     import signal
     import sys
 
@@ -113,11 +135,14 @@ def _run(args: argparse.Namespace, beacon: Any, scenario: Any, which: str, param
         home=parse_home(args.home) if args.home else Home(),
     )
     node = SitlNode(scenario, config, beacon.sockets)
-    perception = recorder = None
+    perception = recorder = fmu = None
     try:
         from sitl.perception_pub import PerceptionService
+        from sitl.ros2_interface import Ros2Interface
 
         perception = PerceptionService(node, args.instance, args.zenoh, args.router)
+        if not args.no_fmu:
+            fmu = Ros2Interface(node, perception.session, graph)
         recorder = _start_recorder(args, node, scenario, perception.session)
         store = node.autopilot.params
         for name, value in params.items():
@@ -127,13 +152,15 @@ def _run(args: argparse.Namespace, beacon: Any, scenario: Any, which: str, param
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: node.stop())
         print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
-        print(node.banner(), flush=True)
+        print(node.banner() + (f" | {fmu.banner()}" if fmu else ""), flush=True)
         beacon.stop()  # the node heartbeats from here on
         node.run()
         print(node.summary(), file=sys.stderr, flush=True)
     finally:
         if recorder is not None:
             recorder.close()
+        if fmu is not None:
+            fmu.close()
         if perception is not None:
             perception.close()
         node.close()

@@ -14,7 +14,9 @@ callback).
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import queue
 import select
 import sys
@@ -41,6 +43,7 @@ LOCKSTEP_TELEMETRY = ("LOCAL_POSITION_NED", "ATTITUDE", "ODOMETRY")
 MIN_HEARTBEAT_WALL = 1.0  # wall s: the slowest heartbeat, whatever the simulation speed
 LOCKSTEP_REMIND = 0.1  # wall s between repeats of the current time while waiting for a token
 StepListener = Callable[[StepInfo], None]
+ApiListener = Callable[[list[Any]], None]
 
 
 @dataclass(frozen=True)
@@ -99,6 +102,13 @@ class SitlNode:
         self._setpoint: Any = None
         self._told_time_at = 0.0
         self._heartbeat_wall = [time.monotonic()] * len(self.links)
+        # Messages for the API link from elsewhere than its socket (the ROS 2 interface on
+        # Zenoh), and everything the API link sends, for that interface to publish.
+        self._inbox: queue.SimpleQueue[Any] = queue.SimpleQueue()
+        self._api_listeners: list[ApiListener] = []
+        self._wake_r, self._wake_w = os.pipe()
+        os.set_blocking(self._wake_r, False)
+        os.set_blocking(self._wake_w, False)
 
     def _make_clock(self) -> RealTimeClock | LockstepClock:
         if self.config.lockstep:
@@ -135,6 +145,31 @@ class SitlNode:
     def call_soon(self, fn: Callable[[], None]) -> None:
         """Run `fn` on the loop thread before the next step (thread-safe)."""
         self._calls.put(fn)
+        self._wake()
+
+    def inject(self, msg: Any) -> None:
+        """Handle a MAVLink message as if it came in on the API link (thread-safe); its
+        replies go to the API listeners only."""
+        self._inbox.put(msg)
+        self._wake()
+
+    def add_api_listener(self, listener: ApiListener) -> None:
+        """`listener(msgs)` gets every batch the API link sends, and the injected replies."""
+        self._api_listeners.append(listener)
+
+    def _wake(self) -> None:
+        # full (a wake-up is pending anyway) or closed (shutting down): nothing to do
+        with contextlib.suppress(OSError):
+            os.write(self._wake_w, b"\0")
+
+    def _to_api_listeners(self, msgs: list[Any]) -> None:
+        for listener in self._api_listeners:
+            try:
+                listener(msgs)
+            except Exception as exc:  # a failing publisher must not take the autopilot down
+                self.stats.listener_errors += 1
+                if self.stats.listener_errors <= 10:
+                    print(f"swerve sitl: API listener failed: {exc!r}", file=sys.stderr, flush=True)
 
     def reset(self, scenario: Scenario) -> None:
         """Start the world, vehicle, autopilot and clock over (call on the loop thread)."""
@@ -149,6 +184,10 @@ class SitlNode:
     def close(self) -> None:
         for link in self.links:
             link.close()
+        for fd in (getattr(self, "_wake_r", -1), getattr(self, "_wake_w", -1)):
+            if fd >= 0:
+                os.close(fd)
+        self._wake_r = self._wake_w = -1
 
     # -- the loop -------------------------------------------------------------------------
     def run(self, duration: float | None = None) -> None:
@@ -166,6 +205,8 @@ class SitlNode:
         self.stats.loops += 1
         while not self._calls.empty():
             self._calls.get_nowait()()
+        while not self._inbox.empty():
+            self._handle_injected(self._inbox.get_nowait())
         sim = self.sim
         wall = time.monotonic()
         target = self.clock.allowed_us(sim.time_us, wall)
@@ -238,11 +279,22 @@ class SitlNode:
                         f"swerve sitl: step listener failed: {exc!r}", file=sys.stderr, flush=True
                     )
 
+    def _handle_injected(self, msg: Any) -> None:
+        try:
+            replies = self.autopilot.handle(msg, 0)
+        except Exception as exc:  # a hostile message must not stop the vehicle
+            self._handler_error(msg, exc)
+            return
+        if replies:
+            self._to_api_listeners(replies)
+
     def _send_due(self, force: tuple[str, ...] = ()) -> None:
         for i, link in enumerate(self.links):
             msgs = self.autopilot.due(i, force if i == 0 else ())
             if msgs:
                 link.send_many(msgs)
+                if i == 0 and self._api_listeners:
+                    self._to_api_listeners(msgs)
                 if any(m.get_type() == "HEARTBEAT" for m in msgs):
                     self._heartbeat_wall[i] = time.monotonic()
 
@@ -251,13 +303,19 @@ class SitlNode:
         (slow lockstep partners, --speed < 1): clients declare a vehicle lost after 3 s."""
         for i, link in enumerate(self.links):
             if wall - self._heartbeat_wall[i] >= MIN_HEARTBEAT_WALL:
-                link.send(BUILDERS["HEARTBEAT"](self.autopilot.frame()))
+                heartbeat = BUILDERS["HEARTBEAT"](self.autopilot.frame())
+                link.send(heartbeat)
+                if i == 0 and self._api_listeners:
+                    self._to_api_listeners([heartbeat])
                 self._heartbeat_wall[i] = wall
 
     def _send_lockstep_time(self) -> None:
         names = self.autopilot.streams[0].forced(LOCKSTEP_TELEMETRY)
         frame = self.autopilot.frame()
-        self.links[0].send_many([BUILDERS[name](frame) for name in names])
+        msgs = [BUILDERS[name](frame) for name in names]
+        self.links[0].send_many(msgs)
+        if self._api_listeners:
+            self._to_api_listeners(msgs)
         self._told_time_at = time.monotonic()
 
     def _send_broadcast(self) -> None:
@@ -268,10 +326,13 @@ class SitlNode:
 
     def _poll(self, timeout: float) -> None:
         try:
-            ready, _, _ = select.select(self.links, [], [], timeout)
+            ready, _, _ = select.select([*self.links, self._wake_r], [], [], timeout)
         except InterruptedError:
             return
         for link in ready:
+            if link == self._wake_r:
+                self._drain_wake()
+                continue
             index = self.links.index(link)
             for msg in link.receive(MAX_DATAGRAMS_PER_POLL):
                 try:
@@ -281,10 +342,17 @@ class SitlNode:
                     continue
                 if replies:
                     link.send_many(replies)
+                    if index == 0 and self._api_listeners:
+                        self._to_api_listeners(replies)
             sysid = self.autopilot.system_id
             if link.system_id != sysid:
                 for lk in self.links:
                     lk.system_id = sysid
+
+    def _drain_wake(self) -> None:
+        with contextlib.suppress(OSError):  # BlockingIOError: drained
+            while os.read(self._wake_r, 4096):
+                pass
 
     def _handler_error(self, msg: Any, exc: Exception) -> None:
         self.stats.handler_errors += 1

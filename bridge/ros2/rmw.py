@@ -126,7 +126,7 @@ class RosPublisher:
         token = node.entity_token(PUBLISHER, self.name, topic)
         self.gid = gid_of(token)
         self._sequence = itertools.count(1)
-        self._token = node.session.liveliness().declare_token(token)
+        self._token: Any = node.session.liveliness().declare_token(token)
         self._publisher = node.session.declare_publisher(self.key)
 
     def put(self, message: Any) -> bytes:
@@ -143,8 +143,10 @@ class RosPublisher:
         return bool(self._publisher.matching_status.matching)
 
     def close(self) -> None:
-        self._publisher.undeclare()
-        self._token.undeclare()
+        if self._token is not None:
+            self._publisher.undeclare()
+            self._token.undeclare()
+            self._token = None
 
 
 class RosSubscription:
@@ -173,7 +175,7 @@ class RosSubscription:
         self.received = 0
         self._callback, self._raw = callback, raw
         token = node.entity_token(SUBSCRIPTION, self.name, topic)
-        self._token = node.session.liveliness().declare_token(token)
+        self._token: Any = node.session.liveliness().declare_token(token)
         wildcard = self.key.rsplit("/", 2)[0] + "/*/*"
         handler: Any = self._on_sample
         if direct:
@@ -202,8 +204,10 @@ class RosSubscription:
             self.drops.drop(f"rejected: {type(exc).__name__}: {exc}")
 
     def close(self) -> None:
-        self._subscriber.undeclare()
-        self._token.undeclare()
+        if self._token is not None:
+            self._subscriber.undeclare()
+            self._token.undeclare()
+            self._token = None
 
 
 def sample_stamp(message: Any) -> int:

@@ -14,6 +14,8 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -98,3 +100,60 @@ def decode(payload: bytes, name: str) -> Any:
         return typestore().deserialize_cdr(payload, name)
     except Exception as exc:  # rosbags raises struct/index/value errors on short input
         raise CdrDecodeError(f"{name}: {type(exc).__name__}: {exc}") from exc
+
+
+_NUMPY = {
+    "bool": np.bool_,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "byte": np.uint8,
+    "char": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "float32": np.float32,
+    "float64": np.float64,
+}
+
+
+def _default(node: tuple) -> Any:
+    kind, detail = node
+    if kind == Nodetype.BASE:
+        base = detail[0]
+        return "" if base == "string" else (False if base == "bool" else 0)
+    if kind == Nodetype.NAME:
+        return build(detail)
+    if kind == Nodetype.ARRAY:
+        (inner, count) = detail
+        if inner[0] == Nodetype.BASE and inner[1][0] in _NUMPY:
+            return np.zeros(count, _NUMPY[inner[1][0]])
+        return [_default(inner) for _ in range(count)]
+    inner = detail[0]  # SEQUENCE
+    if inner[0] == Nodetype.BASE and inner[1][0] in _NUMPY:
+        return np.zeros(0, _NUMPY[inner[1][0]])
+    return []
+
+
+def build(name: str, **fields: Any) -> Any:
+    """A message of type `name` with the given fields, every other field zero (as a ROS 2
+    message's default constructor leaves it). Fixed-size float arrays may be given as any
+    sequence; they are stored as the NumPy arrays rosbags serializes."""
+    cls = msg_class(name)
+    values: dict[str, Any] = {}
+    for field_name, node in typestore().fielddefs[name][1]:
+        if field_name in fields:
+            value = fields.pop(field_name)
+            kind, detail = node
+            if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE) and detail[0][0] == Nodetype.BASE:
+                dtype = _NUMPY.get(detail[0][1][0])
+                if dtype is not None and not isinstance(value, np.ndarray):
+                    value = np.asarray(value, dtype)
+            values[field_name] = value
+        else:
+            values[field_name] = _default(node)
+    if fields:
+        raise SwerveError(f"ros2: {name}: unknown field(s) {', '.join(sorted(fields))}")
+    return cls(**values)

@@ -1,4 +1,5 @@
-"""The MAVLink <-> Zenoh bridge with two scripted PX4 autopilots on one link (real Zenoh)."""
+"""The MAVLink <-> Zenoh bridge with two scripted PX4 autopilots on one link (real Zenoh):
+each served as PX4's ROS 2 topics in its instance's namespace."""
 
 from __future__ import annotations
 
@@ -8,16 +9,19 @@ import time
 
 import pytest
 
-from bridge.mavlink_zenoh import nav_state_of, run_bridge
-from bridge.schemas import fmu
-from bridge.zenoh import Latest, SessionConfig, TypedPublisher, open_session, send_command
+from bridge.mavlink_zenoh import run_bridge
+from bridge.ros2 import topics
+from bridge.ros2.fmu import nav_state_of
+from bridge.ros2.rmw import RosNode
+from bridge.ros2.types import build
+from bridge.zenoh import SessionConfig, open_session
 
 # Port discipline: instance 27's client port, Zenoh 17512.
 CLIENT_PORT, ENDPOINT = 14567, "tcp/127.0.0.1:17512"
 
 
 class TwoAutopilots(threading.Thread):
-    """sysid 5 and 6 (namespaces v4, v5): heartbeats, odometry, ACKs; records setpoints."""
+    """sysid 5 and 6 (namespaces /px4_4, /px4_5): heartbeats, odometry, ACKs; records setpoints."""
 
     def __init__(self) -> None:
         super().__init__(daemon=True)
@@ -58,6 +62,13 @@ class TwoAutopilots(threading.Thread):
 
 @pytest.fixture
 def bridged():
+    import os
+
+    from pymavlink import mavutil
+
+    # ODOMETRY is MAVLink 2 only: switch pymavlink over before any thread opens a link
+    os.environ["MAVLINK20"] = "1"
+    mavutil.set_dialect(mavutil.current_dialect)
     hub = open_session(SessionConfig(listen=(ENDPOINT,)))
     client = open_session(SessionConfig(connect=(ENDPOINT,)))
     stop = threading.Event()
@@ -87,40 +98,76 @@ def _wait(predicate, timeout: float = 5.0) -> bool:
     return bool(predicate())
 
 
+class Inbox:
+    def __init__(self) -> None:
+        self.messages: list = []
+
+    def __call__(self, msg) -> None:
+        self.messages.append(msg)
+
+    def last(self):
+        return self.messages[-1] if self.messages else None
+
+
 def test_two_vehicles_each_in_their_namespace(bridged) -> None:
     client, vehicles, peers = bridged
-    odo5 = Latest(client, "v5", "fmu/out/vehicle_odometry")
-    status4 = Latest(client, "v4", "fmu/out/vehicle_status")
-    assert _wait(lambda: sorted(vehicles) == ["v4", "v5"])
-    assert _wait(lambda: odo5.get() is not None and status4.get() is not None)
-    odo = odo5.get()
-    assert odo.position == (6.0, 2.0, -3.0)  # sysid 6's own x
-    assert odo.velocity == pytest.approx((0.0, 1.0, 0.0), abs=1e-6)  # body FRD -> NED
-    assert odo.yaw() == pytest.approx(math.pi / 2, abs=1e-6) and odo.timestamp % 1000 == 0
-    status = status4.get()
-    assert status.armed and status.nav_state == fmu.NAVIGATION_STATE_OFFBOARD
-    assert status.takeoff_time > 0  # in air
+    v5 = RosNode(client, topics.Graph.for_instance(5), "test_v5")
+    v4 = RosNode(client, topics.Graph.for_instance(4), "test_v4")
+    odo5, status4, acks5, acks4 = Inbox(), Inbox(), Inbox(), Inbox()
+    v5.subscription(topics.VEHICLE_ODOMETRY, odo5)
+    v4.subscription(topics.VEHICLE_STATUS, status4)
+    v5.subscription(topics.VEHICLE_COMMAND_ACK, acks5)
+    v4.subscription(topics.VEHICLE_COMMAND_ACK, acks4)
+    try:
+        assert _wait(lambda: sorted(vehicles) == ["/px4_4", "/px4_5"])
+        assert _wait(lambda: odo5.last() is not None and status4.last() is not None)
+        odo = odo5.last()
+        assert list(odo.position) == [6.0, 2.0, -3.0]  # sysid 6's own x
+        assert odo.velocity_frame == 3 and list(odo.velocity) == [1.0, 0.0, 0.0]  # body FRD
+        assert odo.timestamp % 1000 == 0 and odo.timestamp > 0
+        status = status4.last()
+        assert status.arming_state == 2 and status.nav_state == 14  # armed, OFFBOARD
+        assert status.takeoff_time > 0 and status.system_id == 5  # in air
 
-    setpoints = TypedPublisher(client, "v5", "fmu/in/trajectory_setpoint")
-    assert _wait(setpoints.matched)
-    sp = fmu.TrajectorySetpoint(timestamp=1_234_000, position=(1.0, 2.0, -3.0), yaw=0.5)
-    assert _wait(lambda: (setpoints.put(sp), any(s == 6 for s, _ in peers.setpoints))[1])
-    msg = next(m for s, m in peers.setpoints if s == 6)
-    assert msg.time_boot_ms == 1234 and (msg.x, msg.y, msg.z) == (1.0, 2.0, -3.0)
-    assert msg.type_mask == 0x0800 | 0x01F8  # velocity, acceleration and yaw rate unset
-    assert all(m.target_system == 6 for _, m in peers.setpoints)  # addressed to v5 only
+        mode = v5.publisher(topics.OFFBOARD_CONTROL_MODE)
+        setpoints = v5.publisher(topics.TRAJECTORY_SETPOINT)
+        nan3 = [math.nan] * 3
+        sp = build(
+            topics.TRAJECTORY_SETPOINT.type, timestamp=1_234_000, position=[1.0, 2.0, -3.0],
+            velocity=nan3, acceleration=nan3, jerk=nan3, yaw=0.5, yawspeed=math.nan,
+        )  # fmt: skip
+        assert _wait(setpoints.matched)
+        setpoints.put(sp)  # no OffboardControlMode yet: PX4 would not fly it
+        time.sleep(0.3)
+        assert not peers.setpoints
+        on = build(topics.OFFBOARD_CONTROL_MODE.type, timestamp=1_234_000, position=True)
+        assert _wait(lambda: (mode.put(on), setpoints.put(sp), peers.setpoints)[2])
+        msg = next(m for s, m in peers.setpoints if s == 6)
+        assert msg.time_boot_ms == 1234 and (msg.x, msg.y, msg.z) == (1.0, 2.0, -3.0)
+        assert msg.type_mask == 0x0800 | 0x01F8  # velocity, acceleration and yaw rate unset
+        assert all(m.target_system == 6 for _, m in peers.setpoints)  # addressed to v5 only
 
-    accepted = send_command(client, "v5", fmu.VehicleCommand(timestamp=0, command=400,
-                                                             param1=1.0), timeout=3.0)  # fmt: skip
-    failed = send_command(client, "v4", fmu.VehicleCommand(timestamp=0, command=400), timeout=3.0)
-    assert accepted is not None and accepted.accepted and accepted.command == 400
-    assert failed is not None and failed.result == fmu.VEHICLE_CMD_RESULT_FAILED
-    for sub in (odo5, status4):
-        sub.close()
+        for node, sysid in ((v5, 6), (v4, 5)):
+            node.publisher(topics.VEHICLE_COMMAND).put(
+                build(
+                    topics.VEHICLE_COMMAND.type,
+                    command=400,
+                    param1=1.0,
+                    target_system=sysid,
+                    target_component=1,
+                    from_external=True,
+                )
+            )
+        assert _wait(lambda: acks5.last() is not None and acks4.last() is not None)
+        assert (acks5.last().command, acks5.last().result) == (400, 0)  # accepted
+        assert (acks4.last().command, acks4.last().result) == (400, 4)  # failed
+    finally:
+        v5.close()
+        v4.close()
 
 
 def test_px4_modes_map_to_nav_states() -> None:
-    assert nav_state_of(0x00060000) == fmu.NAVIGATION_STATE_OFFBOARD
-    assert nav_state_of(0x03040000) == fmu.NAVIGATION_STATE_AUTO_LOITER
-    assert nav_state_of(0x06040000) == fmu.NAVIGATION_STATE_AUTO_LAND
-    assert nav_state_of(0x00030000) == fmu.NAVIGATION_STATE_POSCTL
+    assert nav_state_of(0x00060000) == 14  # OFFBOARD
+    assert nav_state_of(0x03040000) == 4  # AUTO_LOITER
+    assert nav_state_of(0x06040000) == 18  # AUTO_LAND
+    assert nav_state_of(0x00030000) == 2  # POSCTL

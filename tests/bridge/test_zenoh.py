@@ -9,17 +9,15 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from bridge.errors import SwerveError
-from bridge.schemas import SimTruth, VehicleCommand, VehicleCommandAck, VehicleTruth
+from bridge.schemas import SimTruth, VehicleCommand, VehicleTruth
 from bridge.schemas.registry import TRUTH
 from bridge.zenoh import (
     Latest,
     SessionConfig,
     TypedPublisher,
     TypedSubscriber,
-    declare_command_queryable,
     open_session,
     parse_endpoint,
-    send_command,
     subscribe_raw,
     vehicle_key,
 )
@@ -131,24 +129,6 @@ def test_direct_subscriber_runs_on_the_network_thread(sessions: tuple, direct: b
     feeder.join(2.0)
     assert not feeder.is_alive()
     publisher.close()
-
-
-def test_command_queryable_returns_ack(sessions: tuple) -> None:
-    hub, a, _b = sessions
-    seen: list[VehicleCommand] = []
-
-    def handle(command: VehicleCommand) -> VehicleCommandAck:
-        seen.append(command)
-        return VehicleCommandAck(timestamp=command.timestamp, command=command.command, result=0)
-
-    queryable = declare_command_queryable(hub, "v5", handle)
-    ack = None
-    deadline = time.monotonic() + 5.0
-    while ack is None and time.monotonic() < deadline:
-        ack = send_command(a, "v5", VehicleCommand(timestamp=7, command=400, param1=1), 0.5)
-    assert ack is not None and ack.accepted and ack.command == 400
-    assert seen[0].param1 == 1.0
-    queryable.undeclare()
 
 
 def test_busy_listen_endpoint_is_one_line_error(sessions: tuple) -> None:

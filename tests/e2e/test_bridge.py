@@ -1,4 +1,5 @@
-"""The Zenoh-only variant: `swerve fly --connect zenoh` through `swerve bridge` (instance 23)."""
+"""`swerve fly --connect zenoh` through `swerve bridge`, which serves PX4's ROS 2 topics for a
+MAVLink-only autopilot (`swerve sitl --no-fmu`, instance 23)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ import time
 
 from fly_support import Process, sitl_args, summary, watch_truth, write_scenario
 
+from bridge.ros2 import topics
+from bridge.ros2.rmw import RosNode
+from bridge.ros2.types import build
 from bridge.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
-from bridge.schemas.fmu import VehicleCommand
-from bridge.zenoh import send_command
 
 INSTANCE, ZENOH, GCS_PORT = 23, "tcp/127.0.0.1:17523", 14723
 GOAL = (20.0, 12.0)
@@ -35,15 +37,25 @@ def test_fly_over_zenoh_through_the_bridge_reaches_the_goal(tmp_path) -> None:
         # Lockstep holds still until answered (it would wait 30 s): the autonomy answers the
         # odometry it gets through the bridge until the heartbeat comes.
         sitl = Process.start(
-            *sitl_args(path, INSTANCE, ZENOH, GCS_PORT, "--lockstep", "--lockstep-timeout", "30")
-        )
-        bridge.wait_line(f"bridge: vehicle swerve/v{INSTANCE}")
-        # A command through the queryable gets the autopilot's ACK back (unknown -> 3).
-        ack, deadline = None, time.monotonic() + 5.0
-        while ack is None and time.monotonic() < deadline:  # until the queryable is known
-            ack = send_command(session, f"v{INSTANCE}", VehicleCommand(timestamp=0,
-                               command=31999), timeout=1.0)  # fmt: skip
-        assert ack is not None and ack.command == 31999 and ack.result == 3
+            *sitl_args(
+                path, INSTANCE, ZENOH, GCS_PORT, "--lockstep", "--lockstep-timeout", "30",
+                "--no-fmu",
+            )
+        )  # fmt: skip
+        bridge.wait_line(f"bridge: vehicle /px4_{INSTANCE}")
+        # A command on /fmu/in/vehicle_command gets the autopilot's ACK back (unknown -> 3).
+        node = RosNode(session, topics.Graph.for_instance(INSTANCE), "test_commander")
+        acks: list = []
+        node.subscription(topics.VEHICLE_COMMAND_ACK, acks.append)
+        commands = node.publisher(topics.VEHICLE_COMMAND)
+        command = build(topics.VEHICLE_COMMAND.type, command=31999, target_system=1 + INSTANCE,
+                        target_component=1, from_external=True)  # fmt: skip
+        deadline = time.monotonic() + 5.0
+        while not any(a.command == 31999 for a in acks) and time.monotonic() < deadline:
+            commands.put(command)
+            time.sleep(0.2)
+        node.close()
+        assert any(a.command == 31999 and a.result == 3 for a in acks)
         assert fly.proc.wait(25) == 0
         result = summary(fly)
         assert result["outcome"] == "success"
