@@ -37,9 +37,9 @@ def scenario_commands(path: Path, tmp: Path) -> list[list[str]]:
     # never reaches a command that would start flying it.
     return [
         ["survivability", str(path)],
-        ["sitl", str(path), "--instance", "90"],
-        ["fly", "--scenario", str(path), "--instance", "90", "--timeout", "1"],
-        ["demo", "--scenario", str(path), "--instance", "90", "--out", str(tmp / "demo")],
+        ["sitl", str(path), "--instance", "57"],
+        ["fly", "--scenario", str(path), "--instance", "57", "--timeout", "1"],
+        ["demo", "--scenario", str(path), "--instance", "57", "--out", str(tmp / "demo")],
     ]
 
 
