@@ -18,8 +18,10 @@ import pytest
 from scenarios.cli import main
 from tests.scenarios.bad_files import DATASETS, SCENARIOS, BadFile
 
-# Validation is milliseconds; a second leaves room for a machine many times slower.
-PER_RUN_S = 1.0
+# Refusing a file takes well under a millisecond of validation (`python -m benchmarks
+# bad_files` times it against the interpreter's start); this bound only catches a hang or a
+# big allocation (a 1e9-cell map took 20 s to fail), with room for a loaded machine.
+PER_RUN_S = 10.0
 
 
 @pytest.fixture(scope="module", autouse=True)
