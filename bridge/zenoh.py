@@ -13,6 +13,7 @@ attachment, so a recorder can timestamp a payload without decoding it.
 from __future__ import annotations
 
 import json
+import os
 import re
 import threading
 from collections.abc import Callable
@@ -31,6 +32,29 @@ NAMESPACE = "swerve"
 DEFAULT_PORT = 7447
 LOOPBACK_EPHEMERAL = "tcp/127.0.0.1:0"
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic)/(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+
+
+CONFIG_ENV = "SWERVE_ZENOH_CONFIG"  # `--zenoh-config FILE`, inherited by child processes
+
+
+def load_config_file(path: str) -> zenoh.Config:
+    """An operator's Zenoh configuration (Zenoh's own JSON5); unreadable or invalid is a
+    one-line error naming the file."""
+    if not os.path.isfile(path):
+        raise SwerveError(f"--zenoh-config: {path}: no such file")
+    try:
+        return zenoh.Config.from_file(path)
+    except (zenoh.ZError, ValueError, OSError) as exc:
+        raise SwerveError(f"--zenoh-config: {path}: {_short(exc)}") from None
+
+
+def use_config_file(path: str | None) -> None:
+    """Every session this process (and the swerve processes it starts) opens from now on
+    starts from `path`: access control, authentication and TLS as the operator set them."""
+    if path is None:
+        return
+    load_config_file(path)
+    os.environ[CONFIG_ENV] = os.path.abspath(path)
 
 
 def default_endpoint(instance: int = 0) -> str:
@@ -92,24 +116,40 @@ class SessionConfig:
         return cls(connect=(target,), router=router)
 
     def to_zenoh(self) -> zenoh.Config:
-        config = zenoh.Config()
-        _insert(config, "scouting/multicast/enabled", False)
-        # a spoke started before its hub connects within 0.2 s of the hub coming up
-        _insert(config, "connect/retry", {"period_init_ms": 50, "period_max_ms": 200})
-        if self.router is not None:
-            _insert(config, "mode", "client")
-            _insert(config, "connect/endpoints", [self.router])
-            _insert(config, "connect/timeout_ms", int(1000 * (self.connect_timeout or 3.0)))
-            _insert(config, "connect/exit_on_failure", True)
+        """swerve's settings on top of the operator's file (`--zenoh-config`), where that file
+        leaves a setting at Zenoh's default: what the operator wrote always wins."""
+        path = os.environ.get(CONFIG_ENV)
+        if path:
+            config = load_config_file(path)
+            defaults = zenoh.Config()
+
+            def insert(key: str, value: Any) -> None:
+                if config.get_json(key) == defaults.get_json(key):
+                    _insert(config, key, value)
+
+            self._apply(insert)
             return config
-        _insert(config, "mode", "peer")
-        _insert(config, "listen/endpoints", list(self.listen))
-        _insert(config, "listen/exit_on_failure", True)
-        _insert(config, "connect/endpoints", list(self.connect))
-        if self.connect_timeout is not None:
-            _insert(config, "connect/timeout_ms", int(1000 * self.connect_timeout))
-            _insert(config, "connect/exit_on_failure", True)
+        config = zenoh.Config()
+        self._apply(lambda key, value: _insert(config, key, value))
         return config
+
+    def _apply(self, put: Callable[[str, Any], None]) -> None:
+        put("scouting/multicast/enabled", False)
+        # a spoke started before its hub connects within 0.2 s of the hub coming up
+        put("connect/retry", {"period_init_ms": 50, "period_max_ms": 200})
+        if self.router is not None:
+            put("mode", "client")
+            put("connect/endpoints", [self.router])
+            put("connect/timeout_ms", int(1000 * (self.connect_timeout or 3.0)))
+            put("connect/exit_on_failure", True)
+            return
+        put("mode", "peer")
+        put("listen/endpoints", list(self.listen))
+        put("listen/exit_on_failure", True)
+        put("connect/endpoints", list(self.connect))
+        if self.connect_timeout is not None:
+            put("connect/timeout_ms", int(1000 * self.connect_timeout))
+            put("connect/exit_on_failure", True)
 
 
 def _insert(config: zenoh.Config, key: str, value: Any) -> None:

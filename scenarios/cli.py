@@ -42,6 +42,14 @@ def build_parser() -> argparse.ArgumentParser:
                 raise
             continue
         module.add_parsers(sub)
+    for command in sub.choices.values():  # every command opens its Zenoh sessions from it
+        command.add_argument(
+            "--zenoh-config",
+            metavar="FILE",
+            help="Zenoh configuration file (Zenoh's JSON5: access control, user/password "
+            "authentication, TLS) every Zenoh session starts from; passed on to the "
+            "processes this command starts",
+        )
     return parser
 
 
@@ -61,6 +69,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        from bridge.zenoh import use_config_file
+
+        use_config_file(getattr(args, "zenoh_config", None))
         result = args.func(args)
     except SwerveError as exc:
         print(f"swerve: {exc}", file=sys.stderr)

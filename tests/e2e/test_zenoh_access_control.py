@@ -1,0 +1,101 @@
+"""`--zenoh-config FILE`: the locked-down example on `swerve sitl` (instance 33) lets an
+operator reset the world, and refuses a logged-in viewer's reset and a session without
+credentials, while the viewer still sees the truth."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import zenoh
+from sitl_support import ROOT, running_sitl
+
+from bridge.scenario import default_scenario, scenario_to_json
+
+INSTANCE, GCS_PORT, PORT = 33, 14733, 17533
+ENDPOINT = f"tcp/127.0.0.1:{PORT}"
+EXAMPLE = ROOT / "scenarios" / "zenoh" / "locked-down.json5"
+RESET = f"swerve/v{INSTANCE}/sim/reset"
+
+
+def _client(user: str | None, password: str | None) -> zenoh.Session:
+    """Any Zenoh client (not swerve's session code), logging in as `user` if given."""
+    config = zenoh.Config()
+    for key, value in (
+        ("mode", "peer"),
+        ("scouting/multicast/enabled", False),
+        ("listen/endpoints", ["tcp/127.0.0.1:0"]),
+        ("connect/endpoints", [ENDPOINT]),
+    ):
+        config.insert_json5(key, json.dumps(value))
+    if user is not None:
+        config.insert_json5("transport/auth/usrpwd/user", json.dumps(user))
+        config.insert_json5("transport/auth/usrpwd/password", json.dumps(password))
+    return zenoh.open(config)
+
+
+def _reset(session: zenoh.Session) -> list[bytes]:
+    payload = scenario_to_json(default_scenario())
+    return [
+        reply.ok.payload.to_bytes() if reply.ok is not None else b"error"
+        for reply in session.get(RESET, payload=payload, timeout=2.0)
+    ]
+
+
+def _hub_config(tmp: Path) -> Path:
+    (tmp / "credentials.txt").write_text(
+        "sitl:change-me-sitl\nrunner:runner-secret\nviewer:viewer-secret\n"
+    )
+    text = EXAMPLE.read_text().replace(
+        '"credentials.txt"', json.dumps(str(tmp / "credentials.txt"))
+    )
+    path = tmp / "sitl.json5"
+    path.write_text(text)
+    return path
+
+
+def test_only_an_operator_may_reset_the_world(tmp_path) -> None:
+    config = _hub_config(tmp_path)
+    with running_sitl(INSTANCE, GCS_PORT, "--zenoh", ENDPOINT, "--zenoh-config", str(config)):
+        viewer, runner, anonymous = (
+            _client("viewer", "viewer-secret"),
+            _client("runner", "runner-secret"),
+            _client(None, None),
+        )
+        seen: list[str] = []
+        sub = viewer.declare_subscriber(f"swerve/v{INSTANCE}/sim/truth", lambda s: seen.append(s))
+        try:
+            deadline = time.monotonic() + 10.0
+            while not seen and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert seen, "the viewer (observe rule) sees no truth"
+            assert _reset(viewer) == []  # its query never reaches the queryable
+            assert _reset(anonymous) == []  # no credentials: no session with the hub at all
+            assert not anonymous.info.peers_zid()
+            replies: list[bytes] = []
+            deadline = time.monotonic() + 5.0
+            while not replies and time.monotonic() < deadline:
+                replies = _reset(runner)
+            assert replies == [b"ok"]
+        finally:
+            sub.undeclare()
+            for session in (viewer, runner, anonymous):
+                session.close()
+
+
+def test_example_is_a_valid_zenoh_config_and_bad_files_are_one_line_errors(tmp_path) -> None:
+    import subprocess
+
+    from sitl_support import SWERVE
+
+    zenoh.Config.from_file(str(_hub_config(tmp_path)))
+    bad = tmp_path / "bad.json5"
+    bad.write_text("{ mode: ")
+    for path in (bad, tmp_path / "missing.json5"):
+        out = subprocess.run(
+            [str(SWERVE), "fly", "--zenoh-config", str(path)], capture_output=True, text=True,
+            timeout=60,
+        )  # fmt: skip
+        assert out.returncode == 2
+        assert out.stderr.count("\n") == 1 and f"--zenoh-config: {path}" in out.stderr
