@@ -60,7 +60,7 @@ REFERENCE_METRIC_START: Vec2 = (5.0, 5.0)  # the reference code's default MAV st
 MAX_SEEDS = 10_000
 MAX_GRID_VALUES = 1_000  # listed values per grid key
 MAX_MAPS = 10_000
-MAX_FLIGHTS = 1_000_000  # maps x kept trials x combinations; Dataset I is 349,920
+MAX_FLIGHTS = 500_000  # maps x kept trials x combinations; Dataset I is 349,920 (~0.5 GB planned)
 MAX_TRIAL_POINTS = 1_000  # start_goal pairs, and max_speed values
 GRID3X3_PAIRS = 72
 

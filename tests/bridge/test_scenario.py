@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 import yaml
 
@@ -133,3 +135,56 @@ def test_unreadable_and_malformed_files(tmp_path):
     bad.write_text("map: {size: [50, 50]\nvehicle: [")
     with pytest.raises(ConfigError, match=r"bad\.yaml: not valid YAML at line \d+"):
         load_scenario(bad)
+
+
+def test_json_codec_round_trips_tiny_and_huge_floats():
+    from bridge.scenario import scenario_from_json, scenario_to_json
+
+    s = parse_scenario({"sensor": {"noise": 0.00001}, "run": {"timeout": 1e3}})
+    payload = scenario_to_json(s)
+    assert b"1e-05" in payload  # the form PyYAML 1.1 used to read back as a string
+    assert scenario_from_json(payload, "sim/reset") == s
+
+
+@pytest.mark.parametrize(
+    ("payload", "message"),
+    [
+        (b'{"sensor": {"noise": NaN}}', "sim/reset: NaN is not a JSON number"),
+        (b'{"seed": 1, "seed": 2}', "sim/reset: seed: duplicate key"),
+        (b"map: 3", "sim/reset: not JSON (Expecting value), got b'map: 3'"),
+        (b"[" * 100_000, "sim/reset: not JSON"),
+        (b'{"sensor": {"noise": 1e999}}', "sim/reset: sensor.noise: expected a finite number"),
+        (b" " * (2 << 20), "sim/reset: payload of 2097152 bytes, at most 1048576"),
+    ],
+)
+def test_json_payloads_are_strict(payload, message):
+    from bridge.scenario import scenario_from_json
+
+    with pytest.raises(ConfigError) as info:
+        scenario_from_json(payload, "sim/reset")
+    assert str(info.value).startswith(message) and "\n" not in str(info.value)
+
+
+def test_yaml_files_read_yaml_1_2_floats_and_refuse_ambiguity(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("sensor: {noise: 1e-05}\nrun: {timeout: 1E+2}\n")
+    s = load_scenario(path)
+    assert (s.sensor.noise, s.run.timeout) == (1e-05, 100.0)
+    path.write_text("sensor:\n  noise: 0.1\n  rays: 10\n  noise: 0.2\n")
+    with pytest.raises(ConfigError, match=r"s\.yaml: sensor\.noise: duplicate key \(line 4\)"):
+        load_scenario(path)
+    path.write_text("")
+    with pytest.raises(ConfigError, match=r"empty scenario file: write \{\} for every default"):
+        load_scenario(path)
+    path.write_text("{}")
+    assert load_scenario(path) == parse_scenario({})
+
+
+def test_scenario_from_arg_says_which_scenario():
+    from bridge.scenario import scenario_from_arg
+
+    scenario, which = scenario_from_arg(None, seed=11)
+    assert scenario == dataclasses.replace(default_scenario(), seed=11)
+    assert which == "the built-in map (no scenario file given), seed 11"
+    with pytest.raises(ConfigError, match=r"--seed: expected an integer in \[0, "):
+        scenario_from_arg(None, seed=-1)
