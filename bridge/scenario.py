@@ -218,7 +218,7 @@ class Scenario:
 
 def check_geometry(scenario: Scenario) -> None:
     """Refuse a world that cannot be flown: the vehicle at its start or goal outside the
-    walls or inside a static block, obstacles outside the map or too many for it.
+    walls or inside a static block, obstacle centres outside the map, or too many obstacles.
 
     Raises ValueError naming the key (`build` turns it into a one-line ConfigError)."""
     size, radius = scenario.map.size, scenario.vehicle.radius
@@ -240,10 +240,10 @@ def check_geometry(scenario: Scenario) -> None:
                 )
     obstacles = scenario.obstacles
     for i, item in enumerate(obstacles.items):
-        if not _inside(item.position, size, item.radius):
+        if not _inside(item.position, size):  # a disc across a wall bounces off it
             raise ValueError(
-                f"obstacles.items[{i}].position {list(item.position)} (radius {item.radius:g} m)"
-                f" lies outside the {size[0]:g} x {size[1]:g} m map"
+                f"obstacles.items[{i}].position {list(item.position)} lies outside the "
+                f"{size[0]:g} x {size[1]:g} m map"
             )
     cover = sum(math.pi * item.radius**2 for item in obstacles.items)
     spec = obstacles.random

@@ -292,8 +292,8 @@ VALUES = [
         "obstacles.items[0].position",
     ),
     _scenario(
-        "obstacle-across-wall",
-        {"obstacles": {"items": [{"position": [0.5, 20]}]}},
+        "obstacle-past-wall",
+        {"obstacles": {"items": [{"position": [-0.5, 20]}]}},
         "obstacles.items[0].position",
     ),
     _scenario(
