@@ -53,6 +53,9 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     )
     end.add_argument("--hover", dest="land", action="store_false", help="hover in Hold at the end")
     p.add_argument("--timeout", type=float, default=10.0, help="connect/health timeout, s")
+    from bridge.mavlink import add_signing_argument
+
+    add_signing_argument(p)
     p.add_argument(
         "--serve",
         action="store_true",
@@ -76,6 +79,7 @@ def run_fly(args: argparse.Namespace) -> int:
     import threading
 
     from autonomy.mission import FlyOptions, Mission, fly_once, serve, summary
+    from bridge.mavlink import signing_secret_or_none
     from bridge.scenario import default_scenario, load_scenario
     from bridge.zenoh import SessionConfig, open_session, vehicle_name
 
@@ -90,6 +94,7 @@ def run_fly(args: argparse.Namespace) -> int:
         altitude=args.altitude,
         max_speed=args.max_speed,
         log=lambda m: print(m, flush=True),
+        signing_key=signing_secret_or_none(args.signing_key),
     )
     hub = SessionConfig.spoke(args.instance, router=args.router, connect=args.zenoh)
     with contextlib.ExitStack() as stack:

@@ -44,6 +44,7 @@ class FlyOptions:
     altitude: float | None = None
     max_speed: float | None = None
     log: Callable[[str], None] = print
+    signing_key: bytes | None = None  # MAVLink 2 signing secret (`--signing-key`)
 
 
 @dataclass(frozen=True)
@@ -119,7 +120,9 @@ def fly_once(mission: Mission, options: FlyOptions, session: Any) -> FlightResul
         health_timeout=options.connect_timeout,
     )
     with contextlib.ExitStack() as stack:
-        link = make_link(options.connect, session, options.vehicle, options.log)
+        link = make_link(
+            options.connect, session, options.vehicle, options.log, options.signing_key
+        )
         stack.callback(link.close)
         feed = PerceptionFeed()
         stack.callback(feed.close)  # runs after the subscribers below are closed
@@ -150,14 +153,22 @@ def summary(result: FlightResult) -> dict:
     }
 
 
-def make_link(url: str, session: Any, vehicle: str, log: Callable[[str], None]):
+def make_link(
+    url: str,
+    session: Any,
+    vehicle: str,
+    log: Callable[[str], None],
+    signing_key: bytes | None = None,
+):
     if url == "zenoh":
         from autonomy.link.zenoh import ZenohLink
 
         return ZenohLink(session, vehicle)
     from autonomy.link.mavlink import MavlinkLink
 
-    return MavlinkLink(url, on_status_text=lambda text: log(f"fly: autopilot: {text}"))
+    return MavlinkLink(
+        url, on_status_text=lambda text: log(f"fly: autopilot: {text}"), signing_key=signing_key
+    )
 
 
 def start_recorder(mission: Mission, session: Any, vehicle: str, link: Any):

@@ -33,6 +33,9 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--router", metavar="ENDPOINT", help="use a zenohd router instead")
     p.add_argument("--domain", type=int, default=0, help="ROS 2 domain id (default 0)")
+    from bridge.mavlink import add_signing_argument
+
+    add_signing_argument(p)
     p.set_defaults(func=run_bridge_command)
 
 
@@ -41,12 +44,14 @@ def run_bridge_command(args: argparse.Namespace) -> int:
     import threading
 
     from bridge.errors import SwerveError
+    from bridge.mavlink import signing_secret_or_none
     from bridge.mavlink_zenoh import run_bridge
     from bridge.ros2.topics import check_domain
     from bridge.zenoh import SessionConfig, default_endpoint, open_session
 
     check_domain(args.domain)
     urls = args.connect or [f"udpin://0.0.0.0:{14540 + args.instance}"]
+    signing_key = signing_secret_or_none(args.signing_key)
     if args.zenoh:
         config = SessionConfig(connect=(args.zenoh,), router=args.router)
         session = open_session(config)
@@ -77,6 +82,7 @@ def run_bridge_command(args: argparse.Namespace) -> int:
             on_ready=lambda: print(
                 f"bridge: MAVLink {', '.join(urls)} <-> Zenoh {where}", flush=True
             ),
+            signing_key=signing_key,
         )
     finally:
         session.close()

@@ -9,16 +9,27 @@ Accepted forms (MAVSDK's, plus its legacy ``udp://`` and ``tcp://``):
 - ``serial:///dev/ttyACM0:921600`` a serial device with its baud rate (57600 if omitted)
 
 Every malformed or unreachable endpoint raises one `SwerveError` line naming the URL.
+
+MAVLink 2 signing (`--signing-key` on `sitl`, `fly`, `bridge`, `demo` and `run`, or the
+SWERVE_SIGNING_KEY environment variable, which keeps the key off the command line and is
+inherited by the processes `demo` and `run` start): outgoing packets are signed, incoming
+ones must be signed with the same key (HEARTBEAT and RADIO_STATUS may come unsigned, as
+MAVLink recommends), and a signature is verified before its timestamp is trusted.
 """
 
 from __future__ import annotations
 
+import argparse
 import errno
+import hashlib
+import hmac
 import os
 import socket
+import struct
 import time
+import types
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 from bridge.errors import SwerveError
 
@@ -90,12 +101,102 @@ def _port(text: str, url: str) -> int:
         raise SwerveError(f"--connect: port/baud must be an integer, got {url!r}") from None
 
 
+SIGNING_KEY_ENV = "SWERVE_SIGNING_KEY"
+UNSIGNED_ALLOWED_IDS = frozenset({0, 109})  # HEARTBEAT, RADIO_STATUS
+SIGNING_EPOCH = 1420070400  # signing timestamps count 10 us from 2015-01-01
+NEW_STREAM_WINDOW = 6_000_000  # 60 s in 10 us units: how old a new stream may start
+_SIGN_TIMESTAMP = struct.Struct("<IH")  # the 48-bit timestamp of a signature
+
+
+def add_signing_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--signing-key",
+        metavar="KEY",
+        default=os.environ.get(SIGNING_KEY_ENV),
+        help="MAVLink 2 signing key: 64 hex digits or a passphrase (SHA-256, as MAVProxy); "
+        f"default ${SIGNING_KEY_ENV}",
+    )
+
+
+def signing_secret(key: str) -> bytes:
+    """A 32-byte secret from 64 hex digits, or the SHA-256 of a passphrase (as MAVProxy)."""
+    try:
+        raw = bytes.fromhex(key)
+        if len(raw) == 32:
+            return raw
+    except ValueError:
+        pass
+    if not key:
+        raise SwerveError("--signing-key: expected 64 hex digits or a passphrase, got ''")
+    return hashlib.sha256(key.encode()).digest()
+
+
+def signing_secret_or_none(key: str | None) -> bytes | None:
+    return None if key is None else signing_secret(key)
+
+
+def share_signing_key(key: str | None) -> None:
+    """Check `key` and hand it to the processes this one starts (`demo`, `run`) through
+    SWERVE_SIGNING_KEY, so that it never shows on their command lines."""
+    if key is not None:
+        signing_secret(key)
+        os.environ[SIGNING_KEY_ENV] = key
+
+
+def verify_signature_first(mav: Any, msgbuf: bytearray, srcSystem: int, srcComponent: int) -> bool:
+    """pymavlink's `check_signature`, in the safe order: the signature first, then the
+    stream's timestamp. pymavlink stores the timestamp before it checks the signature, so
+    one forged packet stamped far ahead would make every later, correctly signed packet of
+    that stream (link id, system, component) look like a replay."""
+    signing = mav.signing
+    if signing.secret_key is None:
+        return False
+    digest = hashlib.sha256(signing.secret_key + bytes(msgbuf[:-6])).digest()[:6]
+    if not hmac.compare_digest(digest, bytes(msgbuf[-6:])):
+        return False
+    low, high = _SIGN_TIMESTAMP.unpack(msgbuf[-12:-6])
+    timestamp = low | high << 32
+    stream = (msgbuf[-13], srcSystem, srcComponent)
+    last = signing.stream_timestamps.get(stream)
+    if last is not None and timestamp <= last:
+        return False  # a replay
+    if last is None and timestamp + NEW_STREAM_WINDOW < signing.timestamp:
+        return False  # a new stream from more than a minute ago
+    signing.stream_timestamps[stream] = timestamp
+    signing.timestamp = max(signing.timestamp, timestamp)
+    return True
+
+
+def setup_signing(mav: Any, secret: bytes, sign_outgoing: bool = True) -> None:
+    """Sign what `mav` sends (from now on) and verify what it parses, signature first."""
+    signing = mav.signing
+    signing.secret_key = secret
+    signing.sign_outgoing = sign_outgoing
+    signing.link_id = 0
+    # Start from now, so that peers who remember our last timestamp keep accepting us.
+    signing.timestamp = int((time.time() - SIGNING_EPOCH) * 100_000)
+    signing.allow_unsigned_callback = lambda _mav, msg_id: msg_id in UNSIGNED_ALLOWED_IDS
+    mav.check_signature = types.MethodType(verify_signature_first, mav)
+
+
+def parser_for(conn: Any) -> Any:
+    """A parser of `conn`'s dialect (MAVLink 2) that checks signatures as `conn` does: the
+    links parse received bytes themselves (mavutil's bookkeeping costs more than parsing)."""
+    parser = type(conn.mav)(None)
+    parser.robust_parsing = True
+    if conn.mav.signing.secret_key is not None:
+        setup_signing(parser, conn.mav.signing.secret_key, sign_outgoing=False)
+    return parser
+
+
 def open_connection(
     url: str | Endpoint,
     source_system: int = GCS_SYSTEM_ID,
     source_component: int = GCS_COMPONENT_ID,
+    signing_key: bytes | None = None,
 ):
-    """Open a pymavlink connection (MAVLink 2) for `url`; one-line errors when it cannot."""
+    """Open a pymavlink connection (MAVLink 2) for `url`, signing with `signing_key` if
+    given; one-line errors when it cannot."""
     endpoint = url if isinstance(url, Endpoint) else parse_connection(url)
     from pymavlink import mavutil
 
@@ -119,6 +220,8 @@ def open_connection(
         raise SwerveError(f"--connect: {endpoint.url}: cannot open: {reason}") from None
     except Exception as exc:  # pyserial's SerialException is not an OSError
         raise SwerveError(f"--connect: {endpoint.url}: cannot open: {exc}") from None
+    if signing_key is not None:
+        setup_signing(conn.mav, signing_key)
     return conn
 
 

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from bridge.mavlink import GCS_COMPONENT_ID, GCS_SYSTEM_ID, open_connection
+from bridge.mavlink import GCS_COMPONENT_ID, GCS_SYSTEM_ID, open_connection, parser_for
 from bridge.ros2.fmu import AutopilotTopics
 from bridge.ros2.rmw import RosNode
 from bridge.ros2.topics import Graph
@@ -72,11 +72,17 @@ class VehicleBridge:
 class MavlinkEndpoint:
     """One MAVLink connection and the vehicles heard on it."""
 
-    def __init__(self, url: str, session: Any, stats: BridgeStats, domain: int = 0) -> None:
+    def __init__(
+        self,
+        url: str,
+        session: Any,
+        stats: BridgeStats,
+        domain: int = 0,
+        signing_key: bytes | None = None,
+    ) -> None:
         self.url, self.session, self.stats, self.domain = url, session, stats, domain
-        self.conn = open_connection(url, GCS_SYSTEM_ID, GCS_COMPONENT_ID)
-        self._parser = type(self.conn.mav)(None)  # our own parser: see MavlinkLink._drain
-        self._parser.robust_parsing = True
+        self.conn = open_connection(url, GCS_SYSTEM_ID, GCS_COMPONENT_ID, signing_key)
+        self._parser = parser_for(self.conn)  # our own parser: see MavlinkLink._drain
         self._send_lock = threading.Lock()
         self.vehicles: dict[int, VehicleBridge] = {}
 
@@ -128,13 +134,15 @@ def run_bridge(
     on_ready: Callable[[], None] | None = None,
     latch_period: float = 0.5,
     domain: int = 0,
+    signing_key: bytes | None = None,
 ) -> BridgeStats:
     """Bridge every link until `stop` is set (the CLI sets it on SIGINT/SIGTERM).
 
-    `on_ready` runs once every link is open (bound or connected).
+    `on_ready` runs once every link is open (bound or connected); `signing_key` signs and
+    checks every link (MAVLink 2 signing).
     """
     stats = BridgeStats()
-    endpoints = [MavlinkEndpoint(url, session, stats, domain) for url in urls]
+    endpoints = [MavlinkEndpoint(url, session, stats, domain, signing_key) for url in urls]
     if on_ready is not None:
         on_ready()
     announced = 0

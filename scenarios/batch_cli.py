@@ -40,6 +40,9 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         help="SITL instance of the first worker; worker k uses instance +k (ports, namespace)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    from bridge.mavlink import add_signing_argument
+
+    add_signing_argument(p)
     p.set_defaults(func=run)
 
 
@@ -50,7 +53,10 @@ def _interrupt(signum: int, frame: object) -> None:
 def run(args: argparse.Namespace) -> int:
     import signal
 
+    from bridge.mavlink import share_signing_key
     from scenarios.runner.batch import BatchOptions, run_batch
+
+    share_signing_key(args.signing_key)  # every worker's sitl and fly sign with it
 
     # A terminated batch stops like an interrupted one: finished flights stay, CSV is written.
     signal.signal(signal.SIGTERM, _interrupt)

@@ -35,14 +35,20 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         const=8765,
         help="serve the flight live to Foxglove on ws://127.0.0.1:PORT (default 8765)",
     )
+    from bridge.mavlink import add_signing_argument
+
+    add_signing_argument(p)
     p.set_defaults(func=run_demo_command)
 
 
 def run_demo_command(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from bridge.mavlink import share_signing_key
     from bridge.scenario import load_scenario
     from scenarios.demo import DEMO_MAP, HARD_MAP, DemoConfig, fly_hard_maps, run_demo
+
+    share_signing_key(args.signing_key)  # the sitl and fly it starts sign with it
 
     built_in = not (args.scenario or args.hard)
     scenario = load_scenario(args.scenario or (HARD_MAP if args.hard else DEMO_MAP))

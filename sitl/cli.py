@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from bridge.mavlink import add_signing_argument
+
 
 def add_parsers(subparsers: Any) -> None:
     p = subparsers.add_parser(
@@ -24,7 +26,7 @@ def add_parsers(subparsers: Any) -> None:
         help="wall seconds without a lockstep token before advancing at real time",
     )
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
-    p.add_argument("--signing-key", default=None, help="MAVLink 2 signing key (hex or passphrase)")
+    add_signing_argument(p)
     p.add_argument("--bind", default="127.0.0.1", help="address to bind (default loopback)")
     p.add_argument("--gcs-port", type=int, default=14550, help="GCS link target port")
     p.add_argument("--home", default=None, help="home position LAT,LON,ALT (deg, deg, m AMSL)")
@@ -93,6 +95,12 @@ def run_sitl(args: argparse.Namespace) -> int:
     # The scenario is checked before the simulator's heavy imports, so a bad file fails fast.
     scenario, which = scenario_from_arg(args.scenario, args.seed)
     params = _parse_params(args.param)
+    from sitl.autopilot.param_ranges import RANGES, in_range
+
+    for name, value in params.items():
+        if name in RANGES and not in_range(name, value):
+            lo, hi = RANGES[name]
+            raise SwerveError(f"--param: {name}: expected {lo:g}..{hi:g}, got {value:g}")
     from bridge.ros2.topics import Graph
 
     graph = Graph.for_instance(args.instance, args.domain, args.namespace)
@@ -101,10 +109,11 @@ def run_sitl(args: argparse.Namespace) -> int:
 
         print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
         return run_follow(scenario, args.follow, args.instance, args.zenoh, args.router)
+    from bridge.mavlink import signing_secret_or_none
     from sitl.boot import BootBeacon
-    from sitl.endpoint import instance_links, signing_secret
+    from sitl.endpoint import instance_links
 
-    key = signing_secret(args.signing_key) if args.signing_key is not None else None
+    key = signing_secret_or_none(args.signing_key)
     beacon = BootBeacon(
         instance_links(args.instance, args.bind, args.gcs_port), 1 + args.instance, key
     )
@@ -148,7 +157,8 @@ def _run(
         for name, value in params.items():
             if name not in store:
                 raise SwerveError(f"--param: {name}: unknown parameter, got {value:g}")
-            store.set(name, value)
+            if not store.set(name, value):  # its dataclass bounds (ranges were checked first)
+                raise SwerveError(f"--param: {name}: out of bounds, got {value:g}")
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: node.stop())
         print(f"sitl: scenario {which}", file=sys.stderr, flush=True)

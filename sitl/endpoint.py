@@ -14,8 +14,6 @@ before its timestamp is trusted, and only signed packets move the link's target.
 from __future__ import annotations
 
 import errno
-import hashlib
-import hmac
 import operator
 import socket
 import struct
@@ -27,6 +25,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink
 
 from bridge.errors import SwerveError
+from bridge.mavlink import verify_signature_first
 from sitl.autopilot.wire_fit import fit
 
 API_BIND_BASE, API_REMOTE_BASE = 14580, 14540
@@ -39,8 +38,6 @@ MAX_INSTANCES = 250  # system id 1 + instance within MAV_SYS_ID's 1..250
 _MAX_DATAGRAM = 65535
 MTU = 1400  # bytes of MAVLink per outgoing datagram (PX4 batches messages the same way)
 _HEADER_V2 = struct.Struct("<BBBBBBBHB")
-_SIGN_TIMESTAMP = struct.Struct("<IH")  # 48-bit signing timestamp, 10 us units
-NEW_STREAM_WINDOW = 6_000_000  # 60 s in 10 us units: how old a new stream may start
 try:  # pymavlink >= 2.4.42 depends on fastcrc; older ones get pymavlink's own CRC
     from fastcrc import crc16 as _crc16
 
@@ -133,43 +130,11 @@ def instance_links(
     )
 
 
-def signing_secret(key: str) -> bytes:
-    """A 32-byte secret from 64 hex digits, or the SHA-256 of a passphrase (as MAVProxy)."""
-    try:
-        raw = bytes.fromhex(key)
-        if len(raw) == 32:
-            return raw
-    except ValueError:
-        pass
-    if not key:
-        raise SwerveError("--signing-key: expected 64 hex digits or a passphrase, got ''")
-    return hashlib.sha256(key.encode()).digest()
-
-
 class VerifyFirstMAVLink(mavlink.MAVLink):
     """pymavlink's parser with the signature checked before the stream's timestamp is
-    stored. pymavlink stores the timestamp first, so one packet with a forged signature
-    and a far-future timestamp would make every later, correctly signed packet of that
-    stream (link id, system, component) look like a replay and lock its sender out."""
+    stored (see `bridge.mavlink.verify_signature_first`)."""
 
-    def check_signature(self, msgbuf: bytearray, srcSystem: int, srcComponent: int) -> bool:
-        signing = self.signing
-        if signing.secret_key is None:
-            return False
-        digest = hashlib.sha256(signing.secret_key + bytes(msgbuf[:-6])).digest()[:6]
-        if not hmac.compare_digest(digest, bytes(msgbuf[-6:])):
-            return False
-        low, high = _SIGN_TIMESTAMP.unpack(msgbuf[-12:-6])
-        timestamp = low | high << 32
-        stream = (msgbuf[-13], srcSystem, srcComponent)
-        last = signing.stream_timestamps.get(stream)
-        if last is not None and timestamp <= last:
-            return False  # a replay
-        if last is None and timestamp + NEW_STREAM_WINDOW < signing.timestamp:
-            return False  # a new stream from more than a minute ago
-        signing.stream_timestamps[stream] = timestamp
-        signing.timestamp = max(signing.timestamp, timestamp)
-        return True
+    check_signature = verify_signature_first
 
 
 @dataclass

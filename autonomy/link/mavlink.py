@@ -31,7 +31,7 @@ from autonomy.link.base import (
 )
 from autonomy.link.wake import wait_readable
 from bridge.errors import SwerveError
-from bridge.mavlink import body_to_ned, open_connection
+from bridge.mavlink import body_to_ned, open_connection, parser_for
 
 MAV_AUTOPILOT_PX4 = 12
 MAV_TYPE_GCS = 6
@@ -53,11 +53,15 @@ TYPE_MASK_ALL = 0
 class MavlinkLink(VehicleLink):
     """A `VehicleLink` on a MAVSDK-style connection string (see `bridge.mavlink`)."""
 
-    def __init__(self, url: str, on_status_text: Callable[[str], None] | None = None) -> None:
+    def __init__(
+        self,
+        url: str,
+        on_status_text: Callable[[str], None] | None = None,
+        signing_key: bytes | None = None,
+    ) -> None:
         self.url = url
-        self.conn = open_connection(url)
-        self._parser = type(self.conn.mav)(None)  # the connection's dialect, MAVLink 2
-        self._parser.robust_parsing = True
+        self.conn = open_connection(url, signing_key=signing_key)
+        self._parser = parser_for(self.conn)  # the connection's dialect and signing
         self.counters = LinkCounters()
         self._on_status_text = on_status_text
         self._hook: Callable[[bytes, bool], None] | None = None

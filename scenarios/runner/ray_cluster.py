@@ -32,12 +32,16 @@ def run_ray(
     if not tasks:
         return
     ray = _import_ray()
+    from bridge.mavlink import SIGNING_KEY_ENV
+
+    key = os.environ.get(SIGNING_KEY_ENV)  # `run --signing-key`: the actors' pairs sign too
     try:
         ray.init(
             address=None if address == "local" else address,
             include_dashboard=False,
             log_to_driver=False,
             ignore_reinit_error=True,
+            runtime_env={"env_vars": {SIGNING_KEY_ENV: key}} if key else None,
         )
     except (ConnectionError, RuntimeError, ValueError) as exc:
         raise SwerveError(f"--ray {address}: cannot join the Ray cluster: {exc}") from None

@@ -7,10 +7,11 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.mavlink import signing_secret
 from sitl.autopilot import telemetry
 from sitl.autopilot.geo import Home
 from sitl.autopilot.modes import LOITER
-from sitl.endpoint import LinkConfig, MavlinkLink, pack_v2, signing_secret
+from sitl.endpoint import LinkConfig, MavlinkLink, pack_v2
 
 
 def _frame() -> telemetry.TelemetryFrame:
