@@ -14,6 +14,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from bridge.config import ConfigError
 from bridge.errors import SwerveError
 from scenarios.datasets import flight_count, load_dataset
 from scenarios.runner.plan import FlightTask, open_store, plan_batch
@@ -53,7 +54,12 @@ def run_batch(options: BatchOptions) -> BatchSummary:
             "flights; planning",
             flush=True,
         )
-    plan = plan_batch(options.dataset, options.out)
+    try:
+        plan = plan_batch(options.dataset, options.out)
+    except ConfigError as exc:  # a map or trial that only expanding the grid shows
+        if str(exc).startswith(str(options.dataset)):
+            raise
+        raise ConfigError(f"{options.dataset}: {exc}") from None
     store = open_store(plan, options.dataset, options.resume)
     from scenarios.runner.worker import ERRORS_LOG  # the workers' module: imports the stack
 

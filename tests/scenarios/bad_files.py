@@ -418,6 +418,11 @@ DATASETS = [
         },
         "trials.start_goal[3]",
     ),
+    _dataset(
+        "grid-block-on-grid3x3",
+        {"grid": {"map.static": [[], [{"min": [22, 22], "max": [28, 28]}]]}},
+        "map 1 trial 3: vehicle.goal [25.0, 25.0] lies within",
+    ),
     _dataset("max-speed-zero", {"trials": {"max_speed": [0]}}, "trials.max_speed"),
     _dataset("max-speed-inf", {"trials": {"max_speed": [INF]}}, "trials.max_speed"),
     _dataset("max-speed-px4", {"trials": {"max_speed": [40]}}, "trials.max_speed"),
