@@ -121,10 +121,13 @@ def run_closed_loop(
     outcome: Outcome = "timeout"
     min_gap, no_plan = np.inf, 0
     est = body.estimate(0.0)
+    ahead = stack.config.profile.sense == "after_obstacles_move"
     for k in range(round(scenario.run.timeout / dt)):
         t = k * dt
         rows.append((t, est.position[0], est.position[1], est.yaw))
         xy = (float(est.position[0]), float(est.position[1]))
+        if ahead:  # the reference code moves the obstacles before it senses them
+            world.step(dt)
         scan = sensor.scan(world, xy, est.yaw, stamp=t)
         command = stack.update(est, scan, sensor.detect(world, rng), t)
         no_plan += command.status != "ok"
@@ -132,7 +135,8 @@ def run_closed_loop(
             outcome = "deadlock"
             break
         body.fly(command, t, dt)
-        world.step(dt)
+        if not ahead:
+            world.step(dt)
         est = body.estimate(t + dt)
         xy = (float(est.position[0]), float(est.position[1]))
         min_gap = min(min_gap, world.clearance(xy, radius))

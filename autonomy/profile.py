@@ -41,6 +41,12 @@ class Profile:
     # and escapes, or the reference's per-axis arange set, pixel heuristic, failing search
     # and five-point check.
     global_rules: Rules = "swerve"
+    # The in-process loop's order within a step: sense the world at t, then vehicle and
+    # obstacles advance ("before_move"); or, as the reference code, the obstacles advance
+    # first and are sensed at t + dt from the vehicle still at t ("after_obstacles_move"),
+    # so the planner sees them one step fresher than its clock says. `swerve sitl` always
+    # senses at t (a real sensor cannot see the future).
+    sense: Literal["before_move", "after_obstacles_move"] = "before_move"
 
     def with_changes(self, **changes: object) -> Profile:
         """This profile with some differences switched (named `name+key=value,...`)."""
@@ -60,6 +66,7 @@ REFERENCE = Profile(
     rest_speed=1e-6,
     local_rules="reference",
     global_rules="reference",
+    sense="after_obstacles_move",
 )
 PROFILES = {p.name: p for p in (SWERVE, REFERENCE)}
 NAMES = tuple(PROFILES)

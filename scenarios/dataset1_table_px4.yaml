@@ -1,5 +1,5 @@
-# dataset1_table.yaml on the PX4-like vehicle: the same 54 maps, trials, per-trial obstacles,
-# reference planner rules and nine combinations (1,944 flights), so each row's drop from the
+# dataset1_table.yaml on the PX4-like vehicle: the same 27 maps, trials, per-trial obstacles,
+# reference planner rules and nine combinations (972 flights), so each row's drop from the
 # kinematic table is what tracking the trajectory costs.
 # `swerve run scenarios/dataset1_table_px4.yaml --out DIR` then `swerve table DIR`.
 name: dataset1_table_px4
@@ -18,7 +18,7 @@ grid:
   obstacles.random.count: [10, 20, 30]
   obstacles.random.radius: [0.5, 1.0, 1.5]
   obstacles.random.speed: [2.0, 4.0, 6.0]
-seeds: 2
+seeds: 1
 trials:
   start_goal: grid3x3
   max_speed: [2.0, 4.0, 6.0]
