@@ -1,7 +1,8 @@
 """The simulated vehicle in its world: physics, moving obstacles, collisions and the sensor.
 
 Time is integer microseconds of simulation time. Physics runs at `PHYSICS_HZ`; obstacles and
-collision checks at the world rate (a whole number of steps per `run.dt`, at least 50 Hz);
+collision checks at the world rate (a whole number of steps per `run.dt`, at least 50 Hz; for
+the kinematic vehicle once per `run.dt`, as the paper's reference code checks its outcomes);
 the ray sensor once per `run.dt`. The map position is `vehicle.start` + (north, east).
 """
 
@@ -143,6 +144,8 @@ class Simulation:
         self.vehicle.reset((0.0, 0.0, 0.0), 0.0)
         self.time_us = 0
         self.world_period_us = _world_period_us(scenario.run.dt)
+        if scenario.vehicle.model == "kinematic":  # the reference MAV's world: one step per
+            self.world_period_us = max(PHYSICS_US, round(scenario.run.dt * 1e6))  # period
         self.sensor_period_us = max(round(scenario.run.dt * 1e6), self.world_period_us)
         self._next_world_us = self.world_period_us
         self._next_sensor_us = 0
