@@ -1,6 +1,7 @@
-# dataset1_table.yaml on the PX4-like vehicle: the same 27 maps, trials, per-trial obstacles,
-# reference planner rules and nine combinations (972 flights), so each row's drop from the
-# kinematic table is what tracking the trajectory costs.
+# dataset1_table.yaml on the PX4-like vehicle: the same 27 maps, trials, per-trial obstacles
+# and reference planner rules, four of its nine combinations (one per planner kind and view;
+# 432 flights), so each row's drop from the kinematic table is what tracking the trajectory
+# costs.
 # `swerve run scenarios/dataset1_table_px4.yaml --out DIR` then `swerve table DIR`.
 name: dataset1_table_px4
 base:
@@ -27,10 +28,5 @@ trials:
 combinations:
   - {planner: local_primitives, gaze: fullrange}
   - {planner: local_primitives, gaze: lookahead}
-  - {planner: local_primitives, gaze: owl}
   - {planner: mpc, gaze: fullrange}
   - {planner: global_primitives, gaze: fullrange}
-  - {planner: global_primitives, gaze: lookgoal}
-  - {planner: global_primitives, gaze: lookahead}
-  - {planner: global_primitives, gaze: owl}
-  - {planner: global_primitives, gaze: finean}
