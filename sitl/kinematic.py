@@ -60,6 +60,7 @@ class VehicleBody(Protocol):
     def arm(self) -> None: ...
     def disarm(self) -> None: ...
     def step(self, setpoint: Setpoint | None, duration: float) -> None: ...
+    def estimate_of(self, state: VehicleState) -> VehicleState: ...
 
 
 def make_vehicle(
@@ -285,6 +286,15 @@ class KinematicVehicle:
     @property
     def on_ground(self) -> bool:
         return self._p[2] >= 0.0
+
+    @property
+    def estimate(self) -> VehicleState:
+        return self.state
+
+    def estimate_of(self, state: VehicleState) -> VehicleState:
+        """What the autopilot publishes: the truth (the reference MAV knows its state; no
+        estimator runs, whatever SWV_EST_EKF2 says)."""
+        return state
 
     @property
     def state(self) -> VehicleState:

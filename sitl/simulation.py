@@ -70,7 +70,7 @@ class VehicleView:
         if model != self.model or getattr(self._vehicle, "period", period) != period:
             rate = self._vehicle.rate_hz
             self._vehicle = make_vehicle(model, self.sih, self.mc, rate_hz=rate, period=period)
-            self._state = None
+            self._state = self._estimate = None
 
     @property
     def state(self) -> VehicleState:
