@@ -184,6 +184,9 @@ def start_recorder(mission: Mission, session: Any, vehicle: str, link: Any):
     )
     recorder.record_scenario(scenario_to_dict(scenario))
     recorder.attach_zenoh(session, vehicle)
+    graph = getattr(link, "graph", None)
+    if graph is not None:  # flying PX4's ROS 2 topics: they are the flight's record
+        recorder.attach_ros2(session, graph)
 
     def on_mavlink(raw: bytes, _outgoing: bool) -> None:
         state = link.state()

@@ -5,6 +5,10 @@ Layout of a flight log (one MCAP file per flight, zstd chunks, summary index at 
 - `swerve/<v>/<key>` for every Zenoh key of DESIGN.md (perception/scan, perception/detections,
   sim/truth, fmu/out/vehicle_odometry, fmu/out/vehicle_status, fmu/in/trajectory_setpoint,
   fmu/in/vehicle_command, autonomy/plan): JSON with the JSON Schema of `bridge.schemas`.
+- PX4's ROS 2 topics as they crossed Zenoh (`/fmu/out/vehicle_status_v1`, ...; with the
+  vehicle's namespace, `/px4_1/fmu/...`): the CDR bytes with the type's `ros2msg` schema
+  (`px4_msgs/msg/VehicleStatus`), as rosbag2 writes MCAP, so rosbags, `ros2 bag` and
+  Foxglove read them as ROS 2 messages.
 - `/mavlink`: raw MAVLink 2 frames, both directions, one frame per message; channel metadata
   names the dialect. `/scenario`: the scenario as run (JSON).
 - `/viz/map`, `/viz/obstacles`, `/viz/vehicle`, `/viz/sensor`, `/viz/plan`
@@ -77,6 +81,19 @@ def zenoh_channel(key: str) -> ChannelSpec:
         schema_name=schema.name,
         schema_encoding="jsonschema",
         schema_data=schema.data,
+    )
+
+
+def ros2_channel(topic: str, ros_type: str) -> ChannelSpec:
+    """A ROS 2 topic's channel: CDR messages, the type's `ros2msg` definition as schema."""
+    from bridge.ros2.types import message_definition
+
+    return ChannelSpec(
+        topic=topic,
+        message_encoding="cdr",
+        schema_name=ros_type,
+        schema_encoding="ros2msg",
+        schema_data=message_definition(ros_type).encode(),
     )
 
 

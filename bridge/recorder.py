@@ -36,6 +36,7 @@ from bridge.channels import (
     ChannelSpec,
     Sink,
     mavlink_channel,
+    ros2_channel,
     scenario_channel,
     zenoh_channel,
 )
@@ -168,7 +169,7 @@ def _scenario_spec(_topic: str) -> ChannelSpec:
 
 
 # Queue items: (kind, key, payload, log_time_ns or None, publish_time_ns)
-_ZENOH, _MAVLINK, _MESSAGE, _SCENARIO, _METADATA = range(5)
+_ZENOH, _MAVLINK, _MESSAGE, _SCENARIO, _METADATA, _ROS2 = range(6)
 
 
 class Recorder:
@@ -262,6 +263,35 @@ class Recorder:
         """A Zenoh payload as received; without a stamp its JSON `stamp`/`timestamp` is used."""
         self._enqueue(_ZENOH, key, payload, log_time_ns)
 
+    def record_ros2(self, topic: str, ros_type: str, cdr: bytes, log_time_ns: int) -> None:
+        """One ROS 2 sample (CDR, as it crossed Zenoh) on the channel named by its topic."""
+        self._enqueue(_ROS2, topic, (ros_type, cdr), log_time_ns)
+
+    def attach_ros2(self, session: Any, graph: Any) -> None:
+        """Record PX4's /fmu topics of `graph` (a `bridge.ros2.topics.Graph`) on this session:
+        every sample of a type swerve knows, stamped with its PX4 `timestamp`."""
+        from bridge.ros2.types import known_type_of_key
+
+        prefix = f"{graph.domain}/{graph.namespace.strip('/')}/fmu/**".replace("//", "/")
+        done = threading.Event()
+
+        def on_sample(sample: Any) -> None:
+            key = str(sample.key_expr)
+            known = known_type_of_key(key)
+            if known is None:
+                return
+            topic, ros_type = known
+            payload = sample.payload.to_bytes()
+            stamp = int.from_bytes(payload[4:12], "little") * 1000 if len(payload) >= 12 else 0
+            self.record_ros2(topic, ros_type, payload, stamp)
+
+        import zenoh
+
+        subscription = session.declare_subscriber(
+            prefix, zenoh.handlers.Callback(on_sample, done.set)
+        )
+        self._subscriptions.append((subscription, done))
+
     def record(self, suffix: str, message: Any, log_time_ns: int | None = None) -> None:
         """A typed message for `swerve/<vehicle>/<suffix>` (encoded on the recorder thread)."""
         key = f"swerve/{self.info.vehicle}/{suffix}"
@@ -320,6 +350,9 @@ class Recorder:
                 if suffix is None:
                     suffix = self._suffixes[key] = split_key(key)[1]
                 self._write_visuals(self._deriver.on_message(suffix, data, t), t, wall)
+        elif kind == _ROS2:
+            ros_type, data = payload
+            self._write(key, lambda topic: ros2_channel(topic, ros_type), data, log_time or 0, wall)
         elif kind == _MAVLINK:
             self._write(key, self._mavlink_spec, payload, log_time or 0, wall)
         elif kind == _SCENARIO:

@@ -315,22 +315,72 @@ def load_flight(path: str | Path, *, scans: bool = False) -> FlightLog:
                 s: f"swerve/{vehicle}/{s}"
                 for s in (TRUTH, VEHICLE_STATUS, TRAJECTORY_SETPOINT, VEHICLE_ODOMETRY, PLAN, SCAN)
             }
+            ros = _ros2_keys(vehicle)
             present = {c.topic for c in summary.channels.values()}
             for needed in (SCENARIO_TOPIC, keys[TRUTH]):
                 if needed not in present:
                     raise _fail(path, f"channels: missing {needed}")
             counts = _message_counts(summary)
             topics = [SCENARIO_TOPIC, *(k for k in keys.values() if counts.get(k, 0))]
+            topics += [k for k in ros.values() if counts.get(k, 0)]
             if not scans and keys[SCAN] in topics:
                 topics.remove(keys[SCAN])
-            if not (counts.get(keys[VEHICLE_STATUS]) and counts.get(keys[TRAJECTORY_SETPOINT])):
+            status = counts.get(keys[VEHICLE_STATUS]) or counts.get(ros[VEHICLE_STATUS])
+            setpoint = counts.get(keys[TRAJECTORY_SETPOINT]) or counts.get(ros[TRAJECTORY_SETPOINT])
+            if not (status and setpoint):
                 topics.append(MAVLINK_TOPIC)  # modes or setpoints only on the wire
             records = _collect(reader, f, summary, topics)
     except SwerveError:
         raise
     except Exception as exc:  # the mcap reader has no single error type for corrupt data
         raise _fail(path, f"corrupt MCAP file ({type(exc).__name__}: {exc})") from None
+    _from_ros2(path, ros, records)
     return _assemble(path, metadata, keys, records)
+
+
+def _ros2_keys(vehicle: str) -> dict[str, str]:
+    """The channels of PX4's ROS 2 topics (CDR) in a flight over them, by the JSON key's
+    suffix they stand in for."""
+    from bridge.ros2 import topics
+    from bridge.ros2.topics import Graph, instance_namespace
+
+    try:
+        graph = Graph(0, instance_namespace(int(vehicle.removeprefix("v"))))
+    except (ValueError, SwerveError):
+        graph = Graph()
+    return {
+        VEHICLE_STATUS: graph.topic_name(topics.VEHICLE_STATUS),
+        TRAJECTORY_SETPOINT: graph.topic_name(topics.TRAJECTORY_SETPOINT),
+        VEHICLE_ODOMETRY: graph.topic_name(topics.VEHICLE_ODOMETRY),
+    }
+
+
+def _from_ros2(path: Path, ros: dict[str, str], records: dict) -> None:
+    """Status, setpoints and odometry of a flight over PX4's ROS 2 topics, decoded from CDR
+    into the records the JSON channels would have given (in place)."""
+    from bridge.ros2 import topics
+    from bridge.ros2.types import CdrDecodeError, decode
+
+    types = {
+        VEHICLE_STATUS: topics.VEHICLE_STATUS.type,
+        TRAJECTORY_SETPOINT: topics.TRAJECTORY_SETPOINT.type,
+        VEHICLE_ODOMETRY: topics.VEHICLE_ODOMETRY.type,
+    }
+    for suffix, topic in ros.items():
+        rows = records.pop(topic, None)
+        if not rows:
+            continue
+        try:
+            messages = [decode(data, types[suffix]) for _t, data in rows]
+        except CdrDecodeError as exc:
+            raise _fail(path, f"{topic}: undecodable message ({exc})") from None
+        records[("ros2", suffix)] = messages
+
+
+def _ros2_vectors(messages: list, field: str) -> tuple[np.ndarray, np.ndarray]:
+    stamps = np.array([m.timestamp for m in messages], dtype=float) * 1e-6
+    vectors = np.array([getattr(m, field) for m in messages], dtype=float).reshape(-1, 3)
+    return stamps, vectors
 
 
 def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -> FlightLog:
@@ -357,19 +407,30 @@ def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -
         path, keys[VEHICLE_STATUS], VehicleStatus, records.get(keys[VEHICLE_STATUS], [])
     )
     mav_modes, mav_setpoints = _frames(records.get(MAVLINK_TOPIC, []))
+    ros_statuses = records.get(("ros2", VEHICLE_STATUS), [])
     if statuses:
         modes = [
             (s.timestamp * 1e-6, NAV_STATE_MODES.get(s.nav_state, s.nav_state_name))
             for s in statuses
         ]
+    elif ros_statuses:
+        modes = [
+            (s.timestamp * 1e-6, NAV_STATE_MODES.get(int(s.nav_state), f"NAV_{s.nav_state}"))
+            for s in ros_statuses
+        ]
     else:
         modes = mav_modes
     if records.get(keys[TRAJECTORY_SETPOINT]):
         sp_t, sp_ned = _stamped_vectors(path, keys[TRAJECTORY_SETPOINT], records, "position")
+    elif records.get(("ros2", TRAJECTORY_SETPOINT)):
+        sp_t, sp_ned = _ros2_vectors(records[("ros2", TRAJECTORY_SETPOINT)], "position")
     else:
         sp_t = np.array([s[0] for s in mav_setpoints])
         sp_ned = np.array([s[1:] for s in mav_setpoints], dtype=float).reshape(-1, 3)
-    odom_t, odom_ned = _stamped_vectors(path, keys[VEHICLE_ODOMETRY], records, "position")
+    if records.get(("ros2", VEHICLE_ODOMETRY)) and not records.get(keys[VEHICLE_ODOMETRY]):
+        odom_t, odom_ned = _ros2_vectors(records[("ros2", VEHICLE_ODOMETRY)], "position")
+    else:
+        odom_t, odom_ned = _stamped_vectors(path, keys[VEHICLE_ODOMETRY], records, "position")
     plans: list[Plan] = _decode(path, keys[PLAN], Plan, records.get(keys[PLAN], []))
     sweeps: list[Scan] = _decode(path, keys[SCAN], Scan, records.get(keys[SCAN], []))
     return FlightLog(

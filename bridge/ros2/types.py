@@ -82,6 +82,21 @@ def ros_type_name(dds_name: str) -> str:
     return f"{parts[0]}/{parts[1]}/{parts[3][:-1]}"
 
 
+def known_type_of_key(key: str) -> tuple[str, str] | None:
+    """(topic name, ROS type) of an rmw_zenoh data key whose type and RIHS01 hash swerve
+    knows; None for anything else (another type, another version of it, not a data key)."""
+    parts = key.split("/")
+    if len(parts) < 4 or not parts[0].isdigit():
+        return None
+    try:
+        name = ros_type_name(parts[-2])
+    except SwerveError:
+        return None
+    if name not in typestore().types or type_hash(name) != parts[-1]:
+        return None
+    return "/" + "/".join(parts[1:-2]), name
+
+
 def message_definition(name: str) -> str:
     """The type's `ros2msg` definition with its dependencies, as MCAP and rosbag2 store it."""
     return typestore().generate_msgdef(name, ros_version=2)[0]

@@ -28,11 +28,11 @@ def _scenario(tmp):
     return write_scenario(tmp, parse_scenario(data, "moving"))
 
 
-def _flight(path, connect: str):
+def _flight(path, connect: str, *extra: str):
     session, sub, truth = watch_truth(ZENOH, f"v{INSTANCE}")
     fly = Process.start(
         "fly", "--connect", connect, "--instance", str(INSTANCE), "--scenario", str(path),
-        "--zenoh", ZENOH, "--hover", "--timeout", "60",
+        "--zenoh", ZENOH, "--hover", "--timeout", "60", *extra,
     )  # fmt: skip
     sitl = None
     try:
@@ -60,7 +60,8 @@ def _flight(path, connect: str):
 
 def test_zenoh_flight_is_bit_identical_to_the_mavlink_flight(tmp_path) -> None:
     path = _scenario(tmp_path)
-    over_zenoh, truth_z = _flight(path, "zenoh")
+    log = tmp_path / "zenoh.mcap"
+    over_zenoh, truth_z = _flight(path, "zenoh", "--record", str(log))
     over_mavlink, truth_m = _flight(path, f"udpin://127.0.0.1:{14540 + INSTANCE}")
     assert over_zenoh["outcome"] == over_mavlink["outcome"] == "success"
     assert (over_zenoh["time_s"], over_zenoh["ticks"]) == (
@@ -77,3 +78,30 @@ def test_zenoh_flight_is_bit_identical_to_the_mavlink_flight(tmp_path) -> None:
         for m in truth_z.messages
     )
     assert moved > 5.0  # among moving obstacles
+
+    # PX4's topics are in the log as the CDR that crossed Zenoh: every message decodes by its
+    # embedded ros2msg schema (Foxglove's decoder), and swerve analyze reads the flight.
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    decoded: dict[str, int] = {}
+    with open(log, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        cdr = [
+            c.topic for c in reader.get_summary().channels.values() if c.message_encoding == "cdr"
+        ]
+        for _schema, channel, _message, _ros in reader.iter_decoded_messages(topics=cdr):
+            decoded[channel.topic] = decoded.get(channel.topic, 0) + 1
+    ns = f"/px4_{INSTANCE}"
+    assert set(decoded) >= {
+        f"{ns}/fmu/out/vehicle_odometry",
+        f"{ns}/fmu/out/vehicle_status_v1",
+        f"{ns}/fmu/in/trajectory_setpoint",
+        f"{ns}/fmu/in/offboard_control_mode",
+    }
+    assert decoded[f"{ns}/fmu/out/vehicle_odometry"] > 100
+    from scenarios.flight_log import load_flight
+
+    flight = load_flight(log)
+    assert "OFFBOARD" in flight.mode and len(flight.setpoint_t) > 100
+    assert len(flight.odometry_t) > 100
