@@ -1,7 +1,7 @@
 # The paper's planner table, reference protocol: all 27 Dataset I settings x 1 seed = 27 maps,
-# 4 of the 216 trials per map (a fixed, seeded subset), obstacles drawn per trial, the
+# 2 of the 216 trials per map (a fixed, seeded subset), obstacles drawn per trial, the
 # reference code's planner and sensor rules (autonomy.profile: reference) on the kinematic
-# vehicle (the paper's MAV), and the nine published combinations: 972 flights.
+# vehicle (the paper's MAV), and the nine published combinations: 486 flights.
 # `swerve run scenarios/dataset1_table.yaml --out DIR` then `swerve table DIR`.
 # dataset1_table_px4.yaml flies the same trials on the PX4-like vehicle.
 name: dataset1_table
@@ -24,7 +24,7 @@ seeds: 1
 trials:
   start_goal: grid3x3
   max_speed: [2.0, 4.0, 6.0]
-  per_map: 4
+  per_map: 2
   draw: per_trial
 combinations:
   - {planner: local_primitives, gaze: fullrange}

@@ -1,6 +1,6 @@
 # dataset1_table.yaml on the PX4-like vehicle: the same 27 maps, trials, per-trial obstacles
 # and reference planner rules, four of its nine combinations (one per planner kind and view;
-# 432 flights), so each row's drop from the kinematic table is what tracking the trajectory
+# 216 flights), so each row's drop from the kinematic table is what tracking the trajectory
 # costs.
 # `swerve run scenarios/dataset1_table_px4.yaml --out DIR` then `swerve table DIR`.
 name: dataset1_table_px4
@@ -23,7 +23,7 @@ seeds: 1
 trials:
   start_goal: grid3x3
   max_speed: [2.0, 4.0, 6.0]
-  per_map: 4
+  per_map: 2
   draw: per_trial
 combinations:
   - {planner: local_primitives, gaze: fullrange}
