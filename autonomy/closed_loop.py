@@ -23,7 +23,7 @@ from bridge.scenario import Scenario
 from sitl.control import Setpoint
 from sitl.kinematic import make_vehicle
 from sitl.params import McParams
-from sitl.sensor import RaySensor
+from sitl.sensor import REFERENCE_SAMPLE_STEP, RaySensor
 from sitl.world import World
 
 Outcome = Literal["success", "static_collision", "dynamic_collision", "deadlock", "timeout"]
@@ -109,7 +109,8 @@ def run_closed_loop(
     `vehicle` its `vehicle.model`, `profile` its `autonomy.profile`."""
     stack = stack or AvoidanceStack(stack_config(scenario, planner, gaze, profile))
     world = World(scenario)
-    sensor = RaySensor(dataclasses.replace(scenario.sensor, fov_deg=stack.sensor_fov_deg))
+    step = REFERENCE_SAMPLE_STEP if stack.config.profile.rays == "sampled" else None
+    sensor = RaySensor(dataclasses.replace(scenario.sensor, fov_deg=stack.sensor_fov_deg), step)
     rng = np.random.default_rng(scenario.seed)
     dt, radius = scenario.run.dt, scenario.vehicle.radius
     start = np.asarray(scenario.vehicle.start, dtype=np.float64)

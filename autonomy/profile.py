@@ -47,6 +47,9 @@ class Profile:
     # so the planner sees them one step fresher than its clock says. `swerve sitl` always
     # senses at t (a real sensor cannot see the future).
     sense: Literal["before_move", "after_obstacles_move"] = "before_move"
+    # Rays: exact ray casting, or marched in 0.9 m steps as the reference code does (small
+    # discs between two samples go unseen). `swerve sitl` follows autonomy.profile.
+    rays: Literal["exact", "sampled"] = "exact"
 
     def with_changes(self, **changes: object) -> Profile:
         """This profile with some differences switched (named `name+key=value,...`)."""
@@ -67,6 +70,7 @@ REFERENCE = Profile(
     local_rules="reference",
     global_rules="reference",
     sense="after_obstacles_move",
+    rays="sampled",
 )
 PROFILES = {p.name: p for p in (SWERVE, REFERENCE)}
 NAMES = tuple(PROFILES)

@@ -3,6 +3,11 @@
 Each ray returns the range to the nearest obstacle disc, static block or wall within `range`.
 Detections are the obstacles that the rays actually see (first hit along at least one ray),
 as position and radius with optional Gaussian noise, and no identity.
+
+With `sample_step` (the `reference` profile, `autonomy.profile: reference`) a ray is marched
+as the paper's code does instead: samples every `sample_step` m along the ray's major axis
+(0.9-1.27 m apart), stopping at the first sample inside an obstacle disc or an occupied cell
+of the static map (its 1 m wall band included); a disc between two samples is not seen.
 """
 
 from __future__ import annotations
@@ -18,9 +23,18 @@ from sitl.world import World
 KIND_NONE, KIND_STATIC, KIND_DYNAMIC = 0, 1, 2
 
 
+REFERENCE_SAMPLE_STEP = 0.9  # m: the reference code's ray step (one 0.1 m pixel short of a cell)
+
+
+def sample_step_for(profile: str) -> float | None:
+    """The ray marching step of an `autonomy.profile` (None: exact ray casting)."""
+    return REFERENCE_SAMPLE_STEP if profile == "reference" else None
+
+
 class RaySensor:
-    def __init__(self, config: SensorConfig) -> None:
+    def __init__(self, config: SensorConfig, sample_step: float | None = None) -> None:
         self.config = config
+        self.sample_step = sample_step
         self._offsets = ray_offsets(config.fov_deg, config.rays)
         self._cos, self._sin = np.cos(self._offsets), np.sin(self._offsets)
         self.last_kinds = np.zeros(config.rays, dtype=np.int8)
@@ -35,9 +49,13 @@ class RaySensor:
         directions = np.column_stack(
             (cy * self._cos - sy * self._sin, sy * self._cos + cy * self._sin)
         )
-        ranges, kinds, owner = cast_rays(
-            world, np.asarray(xy, dtype=np.float64), directions, self.config.range
-        )
+        origin = np.asarray(xy, dtype=np.float64)
+        if self.sample_step is None:
+            ranges, kinds, owner = cast_rays(world, origin, directions, self.config.range)
+        else:
+            ranges, kinds, owner = march_rays(
+                world, origin, directions, self.config.range, self.sample_step
+            )
         self.last_kinds, self.last_owner = kinds, owner
         return Scan(
             stamp=world.time if stamp is None else stamp,
@@ -103,6 +121,42 @@ def cast_rays(
         kinds[closer] = KIND_DYNAMIC
         owner[closer] = near[nearest[closer]]
     return ranges, kinds, owner
+
+
+def march_rays(
+    world: World, origin: np.ndarray, d: np.ndarray, max_range: float, step: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`cast_rays` by the reference code's sampling: the range of the first sample (every
+    `step` m along the major axis) inside a disc or an occupied static cell."""
+    n_rays = len(d)
+    spacing = step / np.maximum(np.abs(d).max(axis=1), 1e-12)  # (R,)
+    k = np.arange(1, int(np.ceil(max_range / step)) + 2)
+    dist = spacing[:, None] * k[None, :]  # (R, K)
+    valid = dist < max_range
+    pts = origin + dist[..., None] * d[:, None, :]  # (R, K, 2)
+    static = world.static
+    cells = np.floor(pts / static.resolution).astype(np.int64)
+    shape = static.occupancy.shape
+    inside_map = (cells >= 0).all(axis=2) & (cells[..., 0] < shape[0]) & (cells[..., 1] < shape[1])
+    occupied = np.ones(valid.shape, dtype=bool)
+    occupied[inside_map] = static.occupancy[cells[inside_map][:, 0], cells[inside_map][:, 1]]
+    owner_k = np.full(valid.shape, -1)
+    state = world.obstacles
+    if len(state.radii):
+        gap2 = ((pts[:, :, None, :] - state.positions[None, None]) ** 2).sum(axis=3)
+        inside = gap2 <= state.radii**2  # (R, K, N)
+        hit = inside.any(axis=2)
+        owner_k = np.where(hit, inside.argmax(axis=2), -1)
+    dynamic = (owner_k >= 0) & valid
+    stop = dynamic | (occupied & valid)
+    any_stop = stop.any(axis=1)
+    first = stop.argmax(axis=1)
+    rows = np.arange(n_rays)
+    ranges = np.where(any_stop, dist[rows, first], max_range)
+    is_dyn = any_stop & dynamic[rows, first]
+    kinds = np.where(is_dyn, KIND_DYNAMIC, np.where(any_stop, KIND_STATIC, KIND_NONE))
+    owner = np.where(is_dyn, owner_k[rows, first], -1)
+    return ranges, kinds.astype(np.int8), owner
 
 
 def _static_ranges(world: World, origin: np.ndarray, d: np.ndarray) -> np.ndarray:

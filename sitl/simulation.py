@@ -18,7 +18,7 @@ from sitl.control import Setpoint
 from sitl.kinematic import VehicleBody, make_vehicle
 from sitl.motion import ObstacleState
 from sitl.params import McParams, SihParams
-from sitl.sensor import RaySensor, Scan
+from sitl.sensor import RaySensor, Scan, sample_step_for
 from sitl.vehicle import VehicleState
 from sitl.world import Collision, World
 
@@ -139,7 +139,7 @@ class Simulation:
         """Start over in `scenario`: world, vehicle at rest at the local origin, time zero."""
         self.scenario = scenario
         self.world = World(scenario)
-        self.sensor = RaySensor(scenario.sensor)
+        self.sensor = RaySensor(scenario.sensor, sample_step_for(scenario.autonomy.profile))
         self.vehicle.use(scenario.vehicle.model, scenario.run.dt)
         self.vehicle.reset((0.0, 0.0, 0.0), 0.0)
         self.time_us = 0

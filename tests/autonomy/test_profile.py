@@ -125,3 +125,11 @@ def test_bad_profile_names_and_settings_are_one_line_errors() -> None:
     assert REFERENCE.with_changes(local_rules="swerve").name == "reference+local_rules=swerve"
     with pytest.raises(SwerveError):
         REFERENCE.with_changes(speed=3)
+
+
+def test_the_sitl_senses_as_the_scenario_profile_says() -> None:
+    from sitl.simulation import Simulation
+
+    assert Simulation(_scenario()).sensor.sample_step is None
+    ref = Simulation(_scenario(**{"autonomy.profile": "reference"}))
+    assert ref.sensor.sample_step == 0.9

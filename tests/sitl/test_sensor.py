@@ -88,3 +88,20 @@ def test_scan_endpoints_lie_on_the_hit_surfaces():
     ends = scan.endpoints()[sensor.last_kinds == KIND_DYNAMIC]
     assert len(ends) > 0
     assert np.allclose(np.linalg.norm(ends - [25.0, 25.0], axis=1), 2.0)
+
+
+def test_reference_sampled_rays_step_past_small_discs_and_stop_in_the_wall_band():
+    config = parse_scenario({"sensor": {"rays": 1, "fov_deg": 10.0, "range": 8.0}}).sensor
+    small = world(items=[{"position": [12.35, 10.0], "radius": 0.3}])  # between 0.9 m samples
+    exact, sampled = RaySensor(config), RaySensor(config, sample_step=0.9)
+    assert exact.scan(small, (10.0, 10.0), 0.0).ranges[0] == pytest.approx(2.05)
+    missed = sampled.scan(small, (10.0, 10.0), 0.0)
+    assert missed.ranges[0] == 8.0 and not missed.hits[0]
+    assert len(sampled.detect(small).items) == 0
+    big = world(items=[{"position": [12.6, 10.0], "radius": 0.6}])  # sample 3 at 12.7 m
+    seen = sampled.scan(big, (10.0, 10.0), 0.0)
+    assert seen.ranges[0] == pytest.approx(2.7) and sampled.last_kinds[0] == KIND_DYNAMIC
+    assert len(sampled.detect(big).items) == 1
+    diagonal = sampled.scan(world(), (46.0, 46.0), np.pi / 4)  # 1.27 m apart, into the band
+    assert diagonal.ranges[0] == pytest.approx(4 * 0.9 * np.sqrt(2))  # 49.6 m: cell 49
+    assert sampled.last_kinds[0] == KIND_STATIC
