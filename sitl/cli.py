@@ -161,8 +161,8 @@ def _run(
                 raise SwerveError(f"--param: {name}: out of bounds, got {value:g}")
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: node.stop())
-        print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
         print(node.banner() + (f" | {fmu.banner()}" if fmu else ""), flush=True)
+        print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
         beacon.stop()  # the node heartbeats from here on
         node.run()
         print(node.summary(), file=sys.stderr, flush=True)
