@@ -41,6 +41,9 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         help="Zenoh endpoint of the vehicle's hub (tcp/127.0.0.1:7447+INSTANCE)",
     )
     p.add_argument("--router", metavar="ENDPOINT", help="use a zenohd router instead")
+    from bridge.ros2.topics import add_ros2_arguments
+
+    add_ros2_arguments(p)
     p.add_argument(
         "--fence", metavar="N0,E0,N1,E1", help="geofence box in local NED (default: the map)"
     )
@@ -95,7 +98,13 @@ def run_fly(args: argparse.Namespace) -> int:
         max_speed=args.max_speed,
         log=lambda m: print(m, flush=True),
         signing_key=signing_secret_or_none(args.signing_key),
+        ros_domain=args.domain,
+        ros_namespace=args.namespace,
     )
+    if args.connect == "zenoh":  # a bad domain or namespace: one line, before any session
+        from autonomy.link.zenoh import graph_of
+
+        graph_of(options.vehicle, args.domain, args.namespace)
     hub = SessionConfig.spoke(args.instance, router=args.router, connect=args.zenoh)
     with contextlib.ExitStack() as stack:
         session = open_session(hub)

@@ -44,6 +44,8 @@ class FlyOptions:
     altitude: float | None = None
     max_speed: float | None = None
     log: Callable[[str], None] = print
+    ros_domain: int = 0  # `--connect zenoh`: ROS 2 domain id and namespace of PX4's topics
+    ros_namespace: str | None = None  # None: PX4's for the instance
     signing_key: bytes | None = None  # MAVLink 2 signing secret (`--signing-key`)
 
 
@@ -121,7 +123,12 @@ def fly_once(mission: Mission, options: FlyOptions, session: Any) -> FlightResul
     )
     with contextlib.ExitStack() as stack:
         link = make_link(
-            options.connect, session, options.vehicle, options.log, options.signing_key
+            options.connect,
+            session,
+            options.vehicle,
+            options.log,
+            options.signing_key,
+            (options.ros_domain, options.ros_namespace),
         )
         stack.callback(link.close)
         feed = PerceptionFeed()
@@ -159,11 +166,12 @@ def make_link(
     vehicle: str,
     log: Callable[[str], None],
     signing_key: bytes | None = None,
+    ros: tuple[int, str | None] = (0, None),
 ):
     if url == "zenoh":
-        from autonomy.link.zenoh import ZenohLink
+        from autonomy.link.zenoh import ZenohLink, graph_of
 
-        return ZenohLink(session, vehicle)
+        return ZenohLink(session, vehicle, graph_of(vehicle, *ros))
     from autonomy.link.mavlink import MavlinkLink
 
     return MavlinkLink(

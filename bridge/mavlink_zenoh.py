@@ -42,7 +42,7 @@ class VehicleBridge:
     def __init__(self, session: Any, link: MavlinkEndpoint, system_id: int, graph: Graph):
         self.link, self.system_id, self.graph = link, system_id, graph
         self.node = RosNode(session, graph, NODE_NAME)
-        self.topics = AutopilotTopics(self.node, system_id, self._send)
+        self.topics = AutopilotTopics(self.node, system_id, self._send, latch=True)
         self._last_put = 0.0
 
     def _send(self, msg: Any) -> None:

@@ -41,6 +41,8 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--zenoh", metavar="ENDPOINT", help="Zenoh endpoint (tcp/127.0.0.1:7447+I)")
     p.add_argument("--router", metavar="ENDPOINT", help="publish through a zenohd router instead")
     p.add_argument("--follow", metavar="URL", help="no own physics: sense around this autopilot")
+    from bridge.ros2.topics import add_ros2_arguments
+
     add_ros2_arguments(p)
     p.add_argument(
         "--no-fmu",
@@ -51,17 +53,6 @@ def add_parsers(subparsers: Any) -> None:
 
     add_recording_arguments(p)
     p.set_defaults(func=run_sitl)
-
-
-def add_ros2_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--domain", type=int, default=0, help="ROS 2 domain id of the /fmu topics (default 0)"
-    )
-    p.add_argument(
-        "--namespace",
-        default=None,
-        help="ROS 2 namespace of the vehicle (default as PX4: none for instance 0, /px4_I)",
-    )
 
 
 def _parse_params(items: list[str]) -> dict[str, float]:

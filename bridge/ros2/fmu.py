@@ -29,6 +29,7 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from bridge.ros2 import topics
@@ -151,12 +152,14 @@ class AutopilotTopics:
         system_id: int,
         to_autopilot: Callable[[Any], None],
         loss_timeout: Callable[[], float] = lambda: 1.0,
+        latch: bool = False,
     ) -> None:
         self.node, self.system_id = node, system_id
         self._to_autopilot, self._loss_timeout = to_autopilot, loss_timeout
         self._odometry = msg_class(topics.VEHICLE_ODOMETRY.type)
         self._pub = {t.name: node.publisher(t) for t in topics.FMU_OUT_TOPICS}
         self._latched: dict[str, bytes] = {}  # the latest odometry and status, for republish
+        self._latch = latch  # keep them even while nobody subscribes (`republish`)
         self._lock = threading.Lock()
         self._mode: Any = None
         self._mode_us = -1
@@ -179,16 +182,24 @@ class AutopilotTopics:
     # -- /fmu/out ---------------------------------------------------------------------------
     def feed(self, msg: Any) -> None:
         kind = msg.get_type()
+        pub = self._pub
         if kind == "ODOMETRY":
+            self.last_us = int(msg.time_usec)
+            self._q = tuple(msg.q)
             if msg.frame_id == MAV_FRAME_LOCAL_NED:
                 self._put_odometry(msg)
         elif kind == "LOCAL_POSITION_NED":
-            self._put_local_position(msg)
+            self.last_us = int(msg.time_boot_ms) * 1000
+            if pub[topics.VEHICLE_LOCAL_POSITION.name].wanted:
+                self._put_local_position(msg)
         elif kind == "ATTITUDE_QUATERNION":
-            self._put_attitude(msg.time_boot_ms * 1000, (msg.q1, msg.q2, msg.q3, msg.q4))
+            self._q = (msg.q1, msg.q2, msg.q3, msg.q4)
+            if pub[topics.VEHICLE_ATTITUDE.name].wanted:
+                self._put_attitude(msg.time_boot_ms * 1000, self._q)
         elif kind == "ATTITUDE":
-            q = quaternion_from_euler(msg.roll, msg.pitch, msg.yaw)
-            self._put_attitude(msg.time_boot_ms * 1000, q)
+            self._q = quaternion_from_euler(msg.roll, msg.pitch, msg.yaw)
+            if pub[topics.VEHICLE_ATTITUDE.name].wanted:
+                self._put_attitude(msg.time_boot_ms * 1000, self._q)
         elif kind == "HEARTBEAT":
             self._heartbeat = msg
             self._put_status()
@@ -217,9 +228,9 @@ class AutopilotTopics:
             )
 
     def _put_odometry(self, msg: Any) -> None:
-        import numpy as np
-
-        self.last_us = int(msg.time_usec)
+        publisher = self._pub[topics.VEHICLE_ODOMETRY.name]
+        if not publisher.wanted and not self._latch:
+            return
         f32 = np.float32
         nan3 = np.full(3, math.nan, f32)
         q = tuple(msg.q)
@@ -228,8 +239,7 @@ class AutopilotTopics:
         # float32 values the same way a MAVLink client does.
         body = msg.child_frame_id != MAV_FRAME_LOCAL_NED
         velocity_frame = VELOCITY_FRAME_BODY_FRD if body else VELOCITY_FRAME_NED
-        self._q = q
-        self._latched[topics.VEHICLE_ODOMETRY.name] = self._pub[topics.VEHICLE_ODOMETRY.name].put(
+        self._latched[topics.VEHICLE_ODOMETRY.name] = publisher.put(
             self._odometry(
                 self.last_us,
                 self.last_us,
@@ -249,7 +259,6 @@ class AutopilotTopics:
         self.telemetry += 1
 
     def _put_local_position(self, msg: Any) -> None:
-        self.last_us = int(msg.time_boot_ms) * 1000
         inf = math.inf
         self._pub[topics.VEHICLE_LOCAL_POSITION.name].put(
             build(
@@ -278,7 +287,6 @@ class AutopilotTopics:
         )
 
     def _put_attitude(self, time_us: int, q: tuple[float, ...]) -> None:
-        self._q = tuple(q)
         self._pub[topics.VEHICLE_ATTITUDE.name].put(
             build(topics.VEHICLE_ATTITUDE.type, timestamp=time_us, timestamp_sample=time_us, q=q)
         )

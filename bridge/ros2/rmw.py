@@ -128,6 +128,13 @@ class RosPublisher:
         self._sequence = itertools.count(1)
         self._token: Any = node.session.liveliness().declare_token(token)
         self._publisher = node.session.declare_publisher(self.key)
+        # Whether anyone subscribes, kept current by Zenoh: a publisher nobody listens to
+        # skips building and encoding its messages (`wanted`).
+        self.wanted = False
+        self._matching = self._publisher.declare_matching_listener(self._on_matching)
+
+    def _on_matching(self, status: Any) -> None:
+        self.wanted = bool(status.matching)
 
     def put(self, message: Any) -> bytes:
         """Publish a message (a rosbags instance of the topic's type); returns its CDR bytes."""
@@ -144,6 +151,7 @@ class RosPublisher:
 
     def close(self) -> None:
         if self._token is not None:
+            self._matching.undeclare()
             self._publisher.undeclare()
             self._token.undeclare()
             self._token = None

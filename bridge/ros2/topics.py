@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Any
 
 from bridge.errors import SwerveError
 from bridge.ros2.qos import FMU_IN, FMU_OUT, RELIABLE, SENSOR, Qos
@@ -68,6 +69,18 @@ FMU_OUT_TOPICS = (
 )
 FMU_IN_TOPICS = (OFFBOARD_CONTROL_MODE, TRAJECTORY_SETPOINT, VEHICLE_COMMAND)
 TOPICS = (*FMU_OUT_TOPICS, *FMU_IN_TOPICS, SCAN, DETECTIONS, TRUTH, PLAN_PATH)
+
+
+def add_ros2_arguments(parser: Any) -> None:
+    """`--domain` and `--namespace`, for the commands that serve or fly PX4's topics."""
+    parser.add_argument(
+        "--domain", type=int, default=0, help="ROS 2 domain id of the /fmu topics (default 0)"
+    )
+    parser.add_argument(
+        "--namespace",
+        default=None,
+        help="ROS 2 namespace of the vehicle (default as PX4: none for instance 0, /px4_I)",
+    )
 
 
 def check_domain(domain: int, source: str = "--domain") -> int:

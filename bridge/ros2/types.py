@@ -152,23 +152,33 @@ def _default(node: tuple) -> Any:
     return []
 
 
+@cache
+def _defaults(name: str) -> tuple[Any, dict[str, Any], dict[str, Any]]:
+    """(class, every field's zero value, the NumPy dtype of each base-type array field)."""
+    cls = msg_class(name)
+    values: dict[str, Any] = {}
+    dtypes: dict[str, Any] = {}
+    for field_name, node in typestore().fielddefs[name][1]:
+        values[field_name] = _default(node)
+        kind, detail = node
+        if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE) and detail[0][0] == Nodetype.BASE:
+            dtype = _NUMPY.get(detail[0][1][0])
+            if dtype is not None:
+                dtypes[field_name] = dtype
+    return cls, values, dtypes
+
+
 def build(name: str, **fields: Any) -> Any:
     """A message of type `name` with the given fields, every other field zero (as a ROS 2
     message's default constructor leaves it). Fixed-size float arrays may be given as any
-    sequence; they are stored as the NumPy arrays rosbags serializes."""
-    cls = msg_class(name)
-    values: dict[str, Any] = {}
-    for field_name, node in typestore().fielddefs[name][1]:
-        if field_name in fields:
-            value = fields.pop(field_name)
-            kind, detail = node
-            if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE) and detail[0][0] == Nodetype.BASE:
-                dtype = _NUMPY.get(detail[0][1][0])
-                if dtype is not None and not isinstance(value, np.ndarray):
-                    value = np.asarray(value, dtype)
-            values[field_name] = value
-        else:
-            values[field_name] = _default(node)
-    if fields:
-        raise SwerveError(f"ros2: {name}: unknown field(s) {', '.join(sorted(fields))}")
-    return cls(**values)
+    sequence; they are stored as the NumPy arrays rosbags serializes. (Default arrays are
+    shared between messages: treat built messages as read-only.)"""
+    cls, defaults, dtypes = _defaults(name)
+    unknown = fields.keys() - defaults.keys()
+    if unknown:
+        raise SwerveError(f"ros2: {name}: unknown field(s) {', '.join(sorted(unknown))}")
+    for field_name, value in fields.items():
+        dtype = dtypes.get(field_name)
+        if dtype is not None and not isinstance(value, np.ndarray):
+            fields[field_name] = np.asarray(value, dtype)
+    return cls(**{**defaults, **fields})
