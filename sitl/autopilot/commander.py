@@ -336,6 +336,7 @@ class Commander:
             landed=self.landed,
             can_climb=self.now - self._armed_at >= self.ap.COM_SPOOLUP_TIME,
             params=self.ap,
+            mc=self.params.group(McParams),
         )
         if isinstance(self._nav, PositionMode):
             self._feed_sticks(self._nav)

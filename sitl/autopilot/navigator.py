@@ -18,12 +18,13 @@ from sitl.autopilot.geo import Home
 from sitl.autopilot.mission import MissionItem
 from sitl.autopilot.params import AutopilotParams
 from sitl.control import Setpoint
+from sitl.params import GRAVITY, McParams
 
 Vec3 = tuple[float, float, float]
 NAN = math.nan
 ALT_ACCEPT = 0.3  # m, vertical acceptance for takeoff and RTL legs (PX4: NAV_MC_ALT_RAD)
-TAKEOFF_DECEL = 1.0  # m/s^2, slow-down of the climb before the takeoff altitude
 TAKEOFF_HOLD_BAND = 0.05  # m below the takeoff altitude where the position hold takes over
+MPC_JERK_AUTO = 4.0  # m/s^3, PX4's default jerk of the auto trajectories
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,7 @@ class NavInput:
     landed: bool
     can_climb: bool  # armed and spooled up
     params: AutopilotParams
+    mc: McParams = McParams()  # noqa: RUF009 - frozen, shared safely
 
 
 @dataclass(frozen=True)
@@ -49,24 +51,51 @@ def _hold(p: Vec3, yaw: float) -> Setpoint:
 
 
 class Takeoff:
-    """Climb at MPC_TKO_SPEED from the ground to `altitude` above home, then done."""
+    """PX4's auto takeoff from the ground to `altitude` above home, then done.
+
+    As mc_pos_control's TakeoffHandling and FlightTaskAuto do it: once spooled up
+    (COM_SPOOLUP_TIME), the upward velocity limit ramps over MPC_TKO_RAMP_T from
+    -g / MPC_Z_VEL_P_ACC (no thrust) to MPC_TKO_SPEED, and the climb itself accelerates at
+    MPC_TKO_SPEED / MPC_TKO_RAMP_T (jerk MPC_JERK_AUTO) up to MPC_TKO_SPEED, braking at the
+    same rate to stop at the takeoff altitude, held back by the ramp until it passes; then the
+    position is held.
+    """
 
     def __init__(self, start: Vec3, yaw: float, altitude: float) -> None:
         self.start, self.yaw = start, yaw
         self.target_z = -altitude
+        self._ramp_t = 0.0  # s since the ramp began
+        self._v = self._a = 0.0  # the climb profile's speed (up) and acceleration
 
     @property
     def target(self) -> Vec3:
         return (self.start[0], self.start[1], self.target_z)
 
+    def _climb_speed(self, i: NavInput, dt: float, remaining: float) -> float:
+        p = i.params
+        accel = p.MPC_TKO_SPEED / p.MPC_TKO_RAMP_T
+        v_init = -GRAVITY / max(i.mc.MPC_Z_VEL_P_ACC, 0.01)
+        self._ramp_t += dt
+        ramp = min(1.0, self._ramp_t / p.MPC_TKO_RAMP_T)
+        limit = v_init + ramp * (p.MPC_TKO_SPEED - v_init)
+        brake = math.sqrt(2.0 * accel * max(remaining, 0.0))
+        want = min(p.MPC_TKO_SPEED, brake)
+        a_want = accel if want > self._v else -accel
+        step = MPC_JERK_AUTO * dt
+        self._a += min(max(a_want - self._a, -step), step)
+        self._v = min(max(self._v + self._a * dt, 0.0), want if self._a < 0 else p.MPC_TKO_SPEED)
+        if self._v > limit:  # the profile waits for the ramp: the climb starts from rest
+            self._v, self._a = max(limit, 0.0), min(self._a, 0.0)
+        return self._v
+
     def step(self, i: NavInput, dt: float) -> NavOutput:
         if not i.can_climb:
             return NavOutput(None)
-        # Climb at MPC_TKO_SPEED in velocity control, slowing down on a constant deceleration
-        # towards the takeoff altitude, then hold it: no position lag to overshoot with.
         remaining = i.position[2] - self.target_z
         if remaining > TAKEOFF_HOLD_BAND:
-            speed = min(i.params.MPC_TKO_SPEED, math.sqrt(2.0 * TAKEOFF_DECEL * remaining))
+            speed = self._climb_speed(i, dt, remaining)
+            if i.landed and speed <= 0.0:  # the ramp has not reached a climb yet
+                return NavOutput(None)
             sp = Setpoint(
                 position=(self.start[0], self.start[1], NAN),
                 velocity=(NAN, NAN, -speed),
@@ -89,8 +118,25 @@ class Loiter:
         return self._idle if i.landed else self._out
 
 
+def land_speed(altitude: float, p: AutopilotParams, mc: McParams) -> float:
+    """PX4's AUTO.LAND descent speed at `altitude` above ground: MPC_Z_VEL_MAX_DN above
+    MPC_LAND_ALT1, gradually down to MPC_LAND_SPEED at MPC_LAND_ALT2, MPC_LAND_CRWL below
+    MPC_LAND_ALT3."""
+    lo, hi = p.MPC_LAND_ALT2, p.MPC_LAND_ALT1
+    fast = max(mc.MPC_Z_VEL_MAX_DN, p.MPC_LAND_SPEED)
+    if altitude <= lo or hi <= lo:
+        speed = p.MPC_LAND_SPEED
+    elif altitude >= hi:
+        speed = fast
+    else:
+        speed = p.MPC_LAND_SPEED + (altitude - lo) / (hi - lo) * (fast - p.MPC_LAND_SPEED)
+    if altitude < p.MPC_LAND_ALT3:
+        speed = min(speed, p.MPC_LAND_CRWL)
+    return speed
+
+
 class Land:
-    """Descend at MPC_LAND_SPEED over the entry point; done once landed."""
+    """Descend over the entry point at PX4's land speed for the altitude; done once landed."""
 
     def __init__(self, position: Vec3, yaw: float) -> None:
         self.xy, self.yaw = (position[0], position[1]), yaw
@@ -101,7 +147,7 @@ class Land:
         return NavOutput(
             Setpoint(
                 position=(self.xy[0], self.xy[1], NAN),
-                velocity=(NAN, NAN, i.params.MPC_LAND_SPEED),
+                velocity=(NAN, NAN, land_speed(-i.position[2], i.params, i.mc)),
                 yaw=self.yaw,
             )
         )

@@ -66,6 +66,11 @@ RANGES: dict[str, Range] = {
     "MPC_YAWRAUTO_MAX": (5.0, 360.0),
     "MPC_TKO_SPEED": (1.0, 5.0),
     "MPC_LAND_SPEED": (0.6, 5.0),  # swerve closes PX4's open @max
+    "MPC_TKO_RAMP_T": (0.1, 5.0),
+    "MPC_LAND_ALT1": (0.0, 122.0),
+    "MPC_LAND_ALT2": (0.0, 122.0),
+    "MPC_LAND_ALT3": (0.0, 122.0),
+    "MPC_LAND_CRWL": (0.1, 5.0),  # swerve closes PX4's open @max
     "MPC_VEL_MANUAL": (3.0, 20.0),
     "MPC_MAN_Y_MAX": (0.0, 400.0),
     # mc_att_control

@@ -50,6 +50,11 @@ class AutopilotParams:
     MIS_TAKEOFF_ALT: float = bounded(2.5, gt=0)  # m above home for NAV_TAKEOFF without altitude
     MPC_TKO_SPEED: float = bounded(1.5, gt=0)  # m/s climb in AUTO.TAKEOFF
     MPC_LAND_SPEED: float = bounded(0.7, gt=0)  # m/s descent in AUTO.LAND
+    MPC_TKO_RAMP_T: float = bounded(3.0, gt=0)  # s, takeoff ramp (climb acceleration ramp)
+    MPC_LAND_ALT1: float = bounded(10.0, ge=0)  # m, above it AUTO.LAND descends at Z_VEL_MAX_DN
+    MPC_LAND_ALT2: float = bounded(5.0, ge=0)  # m, below it at MPC_LAND_SPEED (gradual between)
+    MPC_LAND_ALT3: float = bounded(1.0, ge=0)  # m, below it at MPC_LAND_CRWL
+    MPC_LAND_CRWL: float = bounded(0.3, gt=0)  # m/s, the last metre's descent
     MPC_VEL_MANUAL: float = bounded(10.0, gt=0)  # m/s horizontal speed at full stick (POSCTL)
     MPC_MAN_Y_MAX: float = bounded(150.0, gt=0)  # deg/s yaw rate at full stick (POSCTL)
     COM_RC_LOSS_T: float = bounded(0.5, gt=0)  # s without MANUAL_CONTROL before sticks are lost

@@ -50,18 +50,39 @@ def test_takeoff_climbs_to_mis_takeoff_alt_then_holds(harness: Harness) -> None:
     assert h.ap.commander.landed_state == mavlink.MAV_LANDED_STATE_IN_AIR
 
 
+def _takeoff_profile(speed: float, altitude: float) -> tuple[float, float, float]:
+    """(first motion, 90 % of the climb, top climb rate) after the NAV_TAKEOFF ACK."""
+    h = Harness()
+    assert h.ap.params.set("MPC_TKO_SPEED", speed)
+    h.ap.params.set("MIS_TAKEOFF_ALT", altitude)
+    h.run(BOOT_TIME + 0.1)
+    h.command(ARM, 1)
+    h.command(mavlink.MAV_CMD_NAV_TAKEOFF)
+    start, first, t90, top = h.now, math.nan, math.nan, 0.0
+    while h.now - start < 15.0:
+        h.run(0.02)
+        alt = -h.state.position[2]
+        if math.isnan(first) and alt > 0.02:
+            first = h.now - start
+        if math.isnan(t90) and alt >= 0.9 * altitude:
+            t90 = h.now - start
+        top = max(top, -h.state.velocity[2])
+    return first, t90, top
+
+
 def test_climb_rate_follows_mpc_tko_speed() -> None:
-    rates = []
     for speed in (1.2, 2.0):
-        h = Harness()
-        assert h.ap.params.set("MPC_TKO_SPEED", speed)
-        h.ap.params.set("MIS_TAKEOFF_ALT", 6.0)
-        h.run(BOOT_TIME + 0.1)
-        h.command(ARM, 1)
-        h.command(mavlink.MAV_CMD_NAV_TAKEOFF)
-        h.run(1.0 + 1.5)  # spool-up, then climb
-        rates.append(-h.state.velocity[2])
-    assert abs(rates[0] - 1.2) < 0.2 and abs(rates[1] - 2.0) < 0.3
+        _, _, top = _takeoff_profile(speed, 10.0)
+        assert speed * 0.9 < top < speed * 1.1
+
+
+def test_takeoff_ramps_up_as_px4() -> None:
+    # PX4 SIH, MIS_TAKEOFF_ALT 2.5: first motion 4.2 s after the ACK, 90 % at 7.6 s, top
+    # climb 0.97 m/s. Here: spool-up, then PX4's ramp (MPC_TKO_RAMP_T) and climb profile.
+    first, t90, top = _takeoff_profile(1.5, 2.5)
+    assert 2.0 < first < 4.5
+    assert 2.8 < t90 - first < 4.0  # PX4: 3.4 s from first motion to 90 %
+    assert 0.85 < top < 1.15
 
 
 def test_land_detects_touchdown_and_disarms_after_com_disarm_land(harness: Harness) -> None:
@@ -257,3 +278,18 @@ def test_ping_timesync_and_message_intervals(harness: Harness) -> None:
     replies = h.send(mavlink.MAVLink_command_long_message(1, 1, home, 0, 242, 0, 0, 0, 0, 0, 0))
     assert [r.get_type() for r in replies] == ["HOME_POSITION", "COMMAND_ACK"]
     assert replies[0].latitude == 473977420
+
+
+def test_land_slows_to_mpc_land_crwl_for_the_last_metre(harness: Harness) -> None:
+    # PX4 SIH lands from 3 m at 0.6 m/s down to the last metre, then 0.37 m/s
+    h = harness
+    _airborne(h, altitude=3.0)
+    assert h.command(mavlink.MAV_CMD_NAV_LAND) == ACCEPTED
+    high, low = [], []
+    start = h.now
+    while not h.ap.commander.landed and h.now - start < 20.0:
+        h.run(0.1)
+        alt, vz = -h.state.position[2], h.state.velocity[2]
+        (high if 1.2 < alt < 2.5 else low if 0.1 < alt < 0.9 else []).append(vz)
+    assert 0.5 < sum(high) / len(high) < 0.7  # MPC_LAND_SPEED 0.7, less SIH's drag lag
+    assert 0.25 < sum(low) / len(low) < 0.42  # MPC_LAND_CRWL 0.3 below MPC_LAND_ALT3
