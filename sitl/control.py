@@ -224,17 +224,24 @@ def ground_idle(x: np.ndarray, c: np.ndarray, mc: np.ndarray) -> None:
 
 @kernel
 def controller_step(
-    x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarray, dt: float, e: np.ndarray
+    x: np.ndarray,
+    c: np.ndarray,
+    sp: np.ndarray,
+    mc: np.ndarray,
+    dt: float,
+    e: np.ndarray,
+    xe: np.ndarray,
 ):
     """One pass of the whole cascade: setpoint `sp` -> motor commands in `c`; ages `sp`.
 
     The position controller flies the estimate in `e` (sitl.estimator), the attitude and
-    rate controllers the true attitude and rates (EKF2's attitude is as good as the truth).
+    rate controllers the true attitude and rates (EKF2's attitude is as good as the truth);
+    `xe` is scratch space of the state's size.
     """
     eff = extrapolate(sp, mc)
     if x[GROUNDED] > 0.5 and not wants_takeoff(x, eff):
         ground_idle(x, c, mc)
     else:
-        position_control(flown_state(x, e, mc), c, eff, mc, dt)
+        position_control(flown_state(x, e, mc, xe), c, eff, mc, dt)
         attitude_rate_control(x, c, eff, mc, dt)
     sp[SP_AGE] += dt

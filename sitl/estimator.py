@@ -90,12 +90,13 @@ def estimate_step(x: np.ndarray, e: np.ndarray, mc: np.ndarray, dt: float) -> No
 
 
 @kernel
-def flown_state(x: np.ndarray, e: np.ndarray, mc: np.ndarray) -> np.ndarray:
+def flown_state(x: np.ndarray, e: np.ndarray, mc: np.ndarray, xe: np.ndarray) -> np.ndarray:
     """The state the position controller sees: the truth with the estimated position and
-    velocity (no noise: that is for the published estimate)."""
-    xe = x.copy()
+    velocity (no noise: that is for the published estimate), in the scratch array `xe`;
+    the truth itself when the estimate is off."""
     if mc[P.SWV_EST_EKF2] < 0.5 or e[E_INIT] < 0.5:
-        return xe
+        return x
+    xe[:] = x
     for i in range(3):
         xe[POS + i] = e[E_POS + i]
         xe[VEL + i] = x[VEL + i] - (EST_VBIAS_GAIN * e[E_VLP + i] if i < 2 else 0.0)

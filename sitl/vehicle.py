@@ -76,9 +76,10 @@ def _make_run(digest: str):
         """`n` steps of controller (if armed), physics and estimator, in place."""
         if len(digest) == 0:  # the digest is in the closure, hence in the cache key
             return
+        xe = np.empty_like(x)
         for _ in range(n):
             if armed:
-                controller_step(x, c, sp, mc, dt, e)
+                controller_step(x, c, sp, mc, dt, e, xe)
             else:
                 reset_memory(c)
             sih_step(x, c[C_MOTOR_SP : C_MOTOR_SP + 4], air, dt)

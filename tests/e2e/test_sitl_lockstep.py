@@ -67,17 +67,18 @@ class LockstepClient:
 
 
 def _flight(sitl: SitlProcess) -> LockstepClient:
-    """A scripted flight: arm and take off at 0.6 s, offboard 1 m/s north from 5.5 s."""
+    """A scripted flight: arm and take off at 0.6 s (PX4's ramped climb), offboard 1 m/s
+    north from 9.5 s."""
     c = LockstepClient(sitl)
     c.receive(until_ms=0, seconds=5.0)
     assert c.time_ms == 0
-    for i in range(70):
+    for i in range(110):
         if i == 6:
             c.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
             c.command(mavlink.MAV_CMD_NAV_TAKEOFF)
-        if i == 55:
+        if i == 95:
             c.command(mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0)
-        c.step(vx=1.0 if i >= 55 else 0.0)
+        c.step(vx=1.0 if i >= 95 else 0.0)
     return c
 
 
