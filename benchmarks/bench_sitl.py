@@ -82,7 +82,7 @@ def _startup_once(env: dict[str, str]) -> tuple[float, float]:
     first_hb = ready = math.nan
     next_arm = 0.0
     try:
-        while time.monotonic() - start < 60.0 and math.isnan(ready):
+        while time.monotonic() - start < 180.0 and math.isnan(ready):
             now = time.monotonic()
             if not math.isnan(first_hb) and now >= next_arm:
                 client.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
@@ -102,8 +102,12 @@ def _startup_once(env: dict[str, str]) -> tuple[float, float]:
                 ):
                     ready = time.monotonic() - start
     finally:
-        proc.send_signal(signal.SIGINT)
-        proc.wait(10)
+        proc.send_signal(signal.SIGINT)  # heard once a compile in progress returns
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
         client.close()
     return first_hb, ready
 
