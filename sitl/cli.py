@@ -92,26 +92,28 @@ def run_sitl(args: argparse.Namespace) -> int:
         if name in RANGES and not in_range(name, value):
             lo, hi = RANGES[name]
             raise SwerveError(f"--param: {name}: expected {lo:g}..{hi:g}, got {value:g}")
-    from bridge.ros2.topics import Graph
+    beacon = None
+    if not args.follow:  # heartbeat from here on, before the heavy imports
+        from bridge.mavlink import signing_secret_or_none
+        from sitl.boot import BootBeacon
+        from sitl.endpoint import instance_links
 
-    graph = Graph.for_instance(args.instance, args.domain, args.namespace)
-    if args.follow:
-        from sitl.perception_pub import run_follow
-
-        print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
-        return run_follow(scenario, args.follow, args.instance, args.zenoh, args.router)
-    from bridge.mavlink import signing_secret_or_none
-    from sitl.boot import BootBeacon
-    from sitl.endpoint import instance_links
-
-    key = signing_secret_or_none(args.signing_key)
-    beacon = BootBeacon(
-        instance_links(args.instance, args.bind, args.gcs_port), 1 + args.instance, key
-    )
+        key = signing_secret_or_none(args.signing_key)
+        links = instance_links(args.instance, args.bind, args.gcs_port)
+        beacon = BootBeacon(links, 1 + args.instance, key)
     try:
+        from bridge.ros2.topics import Graph
+
+        graph = Graph.for_instance(args.instance, args.domain, args.namespace)
+        if args.follow:
+            from sitl.perception_pub import run_follow
+
+            print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
+            return run_follow(scenario, args.follow, args.instance, args.zenoh, args.router)
         return _run(args, beacon, scenario, which, params, graph)
     finally:
-        beacon.close()
+        if beacon is not None:
+            beacon.close()
 
 
 def _run(
