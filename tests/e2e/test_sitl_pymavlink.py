@@ -27,6 +27,14 @@ def connect(sitl: SitlProcess) -> Any:
         f"udpin:127.0.0.1:{sitl.api_port}", source_system=255, source_component=190
     )
     assert m.wait_heartbeat(timeout=10) is not None
+    # As PX4's, the first heartbeats come while it boots: wait until it is armable.
+    ready = m.recv_match(
+        type="SYS_STATUS",
+        blocking=True,
+        timeout=30,
+        condition="SYS_STATUS.onboard_control_sensors_health & 0x10000000",
+    )
+    assert ready is not None
     return m
 
 

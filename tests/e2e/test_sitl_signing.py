@@ -72,6 +72,8 @@ def test_the_sitl_takes_its_key_from_the_environment(monkeypatch) -> None:
         )
         try:
             assert m.wait_heartbeat(timeout=10) is not None
+            booted = f"HEARTBEAT.system_status != {mavutil.mavlink.MAV_STATE_BOOT}"
+            assert m.recv_match(type="HEARTBEAT", condition=booted, blocking=True, timeout=30)
             request = mavutil.mavlink.MAV_CMD_REQUEST_MESSAGE
             m.mav.command_long_send(sitl.system_id, 0, request, 0, 148, 0, 0, 0, 0, 0, 0)
             assert m.recv_match(type="COMMAND_ACK", blocking=True, timeout=1.0) is None
