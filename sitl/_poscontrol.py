@@ -137,6 +137,8 @@ def _acceleration_to_thrust(acc: np.ndarray, mc: np.ndarray, thr: np.ndarray) ->
     hover = mc[P.MPC_THR_HOVER]
     bx, by, bz = -acc[0], -acc[1], GRAVITY - acc[2]
     n = math.sqrt(bx * bx + by * by + bz * bz)
+    if not n > 1e-9:  # free fall asked for (thrust 0, or afz = g): no direction, stay upright
+        bx, by, bz, n = 0.0, 0.0, 1.0, 1.0
     bx, by, bz = _limit_tilt(bx / n, by / n, bz / n, math.radians(mc[P.MPC_TILTMAX_AIR]))
     thrust_ned_z = acc[2] * (hover / GRAVITY) - hover
     collective = min(thrust_ned_z / bz, -mc[P.MPC_THR_MIN])

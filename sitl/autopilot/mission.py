@@ -7,6 +7,7 @@ Items are kept per mission type (mission, fence, rally); AUTO.MISSION flies the 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -105,6 +106,10 @@ class MissionStore:
         if kind == "MISSION_COUNT":
             return self._start_upload(msg.count, mtype, peer)
         if kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+            if kind == "MISSION_ITEM":  # legacy float degrees: they must fit MISSION_ITEM_INT
+                for value, error in ((msg.x, _BAD_X), (msg.y, _BAD_Y)):
+                    if not (math.isfinite(value) and abs(value * 1e7) <= _INT32_MAX):
+                        return [_ack(peer, error, mtype)]
             return self._receive_item(MissionItem.from_message(msg), peer)
         if kind == "MISSION_REQUEST_LIST":
             if mtype not in self._items:
@@ -167,6 +172,11 @@ class MissionStore:
         if mtype == mavlink.MAV_MISSION_TYPE_MISSION:
             self.current_seq = 0
             self.version += 1
+
+
+_INT32_MAX = 2**31 - 1
+_BAD_X = mavlink.MAV_MISSION_INVALID_PARAM5_X
+_BAD_Y = mavlink.MAV_MISSION_INVALID_PARAM6_Y
 
 
 def _ack(peer: tuple[int, int], result: int, mtype: int) -> Any:

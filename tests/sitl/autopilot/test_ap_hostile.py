@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from ap_harness import Harness
 from pymavlink.dialects.v20 import common as mavlink
@@ -74,3 +76,40 @@ def test_hostile_contents_are_handled() -> None:
         if round_ % 10 == 0:
             h.tick()
     h.run(1.0)  # and the autopilot still runs
+
+
+def test_a_free_fall_setpoint_in_offboard_does_not_stop_the_simulation() -> None:
+    """SET_ATTITUDE_TARGET with thrust 0 asks for an acceleration of exactly g down, which
+    leaves the thrust direction undefined: the vehicle stays upright instead of dividing by
+    zero (which ended the SITL)."""
+    h = Harness()
+    h.run(0.6)
+    h.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.command(mavlink.MAV_CMD_NAV_TAKEOFF)
+    h.run(6.0)
+    thrust_only = 0b1000_0111  # attitude and body rates ignored: thrust alone
+    level = [1.0, 0.0, 0.0, 0.0]
+    for _ in range(20):
+        h.send(
+            mavlink.MAVLink_set_attitude_target_message(
+                h.sim.time_us // 1000, 1, 1, thrust_only, level, 0.0, 0.0, 0.0, 0.0
+            )
+        )
+        h.set_mode(6)
+        h.run(0.1)
+    s = h.state
+    assert all(math.isfinite(v) for v in (*s.position, *s.velocity, *s.attitude))
+
+
+def test_a_legacy_mission_item_off_the_int32_grid_is_refused() -> None:
+    h = Harness()
+    for x, y, error in (
+        (math.inf, 8.5, mavlink.MAV_MISSION_INVALID_PARAM5_X),
+        (47.4, math.nan, mavlink.MAV_MISSION_INVALID_PARAM6_Y),
+        (3.4e38, 8.5, mavlink.MAV_MISSION_INVALID_PARAM5_X),
+    ):
+        h.send(mavlink.MAVLink_mission_count_message(1, 1, 1, 0))
+        item = mavlink.MAVLink_mission_item_message(1, 1, 0, 3, 16, 0, 1, 0, 0, 0, 0, x, y, 5, 0)
+        (ack,) = h.send(item)
+        assert ack.get_type() == "MISSION_ACK" and ack.type == error
+    assert h.ap.mission.mission == ()
