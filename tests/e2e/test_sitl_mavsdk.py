@@ -12,7 +12,7 @@ from mavsdk import ComponentType, Configuration, Mavsdk, log_subscribe
 from mavsdk.plugins.action import Action
 from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan
 from mavsdk.plugins.offboard import Offboard, PositionNedYaw, VelocityNedYaw
-from mavsdk.plugins.param import Param
+from mavsdk.plugins.param import Param, ParamError
 from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry
 from sitl_support import running_sitl
 
@@ -101,6 +101,17 @@ def test_health_arm_takeoff_offboard_land(drone: Drone) -> None:
     assert wait_for(lambda: t.landed_state() == LandedState.LANDING, 2.0)
     assert wait_for(lambda: not t.in_air(), 10.0)
     assert wait_for(lambda: not t.armed(), 4.0)  # COM_DISARM_LAND
+
+
+def test_out_of_range_params_are_refused_as_mavsdk_reports_them(drone: Drone) -> None:
+    """PX4's ranges: MAVSDK gets VALUE_OUT_OF_RANGE at once, and nothing is stored."""
+    for name, value in (("SIH_T_MAX", 1e6), ("MPC_XY_VEL_MAX", math.inf)):
+        with pytest.raises(ParamError, match="VALUE_OUT_OF_RANGE"):
+            drone.param.set_param_float(name, value)
+    with pytest.raises(ParamError, match="VALUE_OUT_OF_RANGE"):
+        drone.param.set_param_int("MAV_SYS_ID", 256)
+    assert drone.param.get_param_float("SIH_T_MAX") == pytest.approx(5.0)
+    assert drone.param.get_param_int("MAV_SYS_ID") == 1 + INSTANCE
 
 
 def test_param_set_changes_behaviour(drone: Drone) -> None:
