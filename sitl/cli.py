@@ -37,7 +37,7 @@ def add_parsers(subparsers: Any) -> None:
         metavar="NAME=VALUE",
         help="set an autopilot parameter at boot (repeatable)",
     )
-    # Perception and truth on Zenoh, and --follow (sitl/perception_pub.py).
+    # Perception and truth on Zenoh (sitl/perception_pub.py), and --follow (sitl/follow.py).
     p.add_argument("--zenoh", metavar="ENDPOINT", help="Zenoh endpoint (tcp/127.0.0.1:7447+I)")
     p.add_argument("--router", metavar="ENDPOINT", help="publish through a zenohd router instead")
     p.add_argument("--follow", metavar="URL", help="no own physics: sense around this autopilot")
@@ -106,7 +106,7 @@ def run_sitl(args: argparse.Namespace) -> int:
 
         graph = Graph.for_instance(args.instance, args.domain, args.namespace)
         if args.follow:
-            from sitl.perception_pub import run_follow
+            from sitl.follow import run_follow
 
             print(f"sitl: scenario {which}", file=sys.stderr, flush=True)
             return run_follow(scenario, args.follow, args.instance, args.zenoh, args.router)

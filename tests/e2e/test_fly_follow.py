@@ -2,15 +2,24 @@
 
 The "real vehicle" is a second `swerve sitl` (instance 26, 5x real time) that the test arms
 and takes off through its GCS link; the follower (instance 27) must publish perception and
-truth around that vehicle's pose, on that vehicle's clock.
+truth around that vehicle's pose, on that vehicle's clock. Under load (instances 68/69, a
+CPU burner per core) it must stay at the vehicle's newest pose, and after a stall skip to
+it rather than work through the poses that queued up meanwhile.
 """
 
 from __future__ import annotations
 
 import itertools
+import json
 import math
+import os
+import signal
 import socket
+import subprocess
+import sys
+import threading
 import time
+from contextlib import contextmanager
 
 from fly_support import Process, sitl_args, watch_truth, write_scenario
 from pymavlink.dialects.v20 import common as mavlink
@@ -78,3 +87,128 @@ def test_follow_publishes_perception_around_an_external_vehicle(tmp_path) -> Non
         scans.close()
         sub.close()
         session.close()
+
+
+LOADED_EXTERNAL, LOADED_FOLLOWER = 68, 69
+LOADED_EXT_ZENOH, LOADED_ZENOH, LOADED_GCS_PORT = (
+    "tcp/127.0.0.1:17668",
+    "tcp/127.0.0.1:17669",
+    14768,
+)
+BURN = "import time\nend = time.monotonic() + 120\nwhile time.monotonic() < end:\n    pass\n"
+
+
+@contextmanager
+def cpu_burners():
+    """One busy process per core for the duration (each gives up after 2 minutes)."""
+    procs = [subprocess.Popen([sys.executable, "-c", BURN]) for _ in range(os.cpu_count() or 2)]
+    try:
+        yield
+    finally:
+        for proc in procs:
+            proc.kill()
+            proc.wait()
+
+
+class Pilot(threading.Thread):
+    """The external vehicle's ground station: arms and takes off, and tracks its clock."""
+
+    def __init__(self, instance: int, gcs_port: int) -> None:
+        super().__init__(daemon=True)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", gcs_port))
+        self.sock.settimeout(0.05)
+        self.target, self.sysid = ("127.0.0.1", 18570 + instance), instance + 1
+        self.vehicle_ms = 0
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+        parser, sent = mavlink.MAVLink(None), 0.0
+        while not self.stop.is_set():
+            if time.monotonic() - sent > 0.5:  # arm + take off, repeated: idempotent
+                for cmd in (400, 22):
+                    params = [1.0] + [math.nan] * 6 if cmd == 400 else [math.nan] * 7
+                    msg = mavlink.MAVLink_command_long_message(self.sysid, 1, cmd, 0, *params)
+                    self.sock.sendto(msg.pack(mav), self.target)
+                sent = time.monotonic()
+            try:
+                for msg in parser.parse_buffer(self.sock.recv(65535)) or []:
+                    self.vehicle_ms = max(self.vehicle_ms, getattr(msg, "time_boot_ms", 0))
+            except TimeoutError:
+                pass
+        self.sock.close()
+
+
+def test_follow_stays_at_the_newest_pose_under_load_and_after_a_stall(tmp_path) -> None:
+    path = write_scenario(tmp_path, default_scenario())
+    vehicle = f"v{LOADED_FOLLOWER}"
+    session, sub, truth = watch_truth(LOADED_ZENOH, vehicle)
+    pilot = Pilot(LOADED_EXTERNAL, LOADED_GCS_PORT)
+    seen: list[tuple[float, float, float]] = []  # (wall, frame stamp, vehicle time then)
+    statuses: list[dict] = []
+    status_sub = session.declare_subscriber(
+        f"swerve/{vehicle}/sim/follow",
+        lambda sample: statuses.append(json.loads(sample.payload.to_bytes())),
+    )
+    truth_sub = session.declare_subscriber(
+        f"swerve/{vehicle}/sim/truth",
+        lambda _s: seen.append(
+            (time.monotonic(), truth.messages[-1].stamp if truth.messages else 0.0,
+             pilot.vehicle_ms / 1000.0)
+        ),
+    )  # fmt: skip
+    external = follower = None
+    with cpu_burners():
+        try:
+            external = Process.start(
+                *sitl_args(path, LOADED_EXTERNAL, LOADED_EXT_ZENOH, LOADED_GCS_PORT, "--speed", "5")
+            )
+            external.wait_line("swerve sitl:", timeout=90)
+            follower = Process.start(
+                "sitl", str(path), "--instance", str(LOADED_FOLLOWER), "--zenoh", LOADED_ZENOH,
+                "--follow", f"udpin://127.0.0.1:{14540 + LOADED_EXTERNAL}",
+            )  # fmt: skip
+            follower.wait_line(f"swerve sitl: following system {LOADED_EXTERNAL + 1}", 90)
+            pilot.start()
+            deadline = time.monotonic() + 90
+            while not (truth.messages and truth.messages[-1].vehicle.altitude > 1.5):
+                assert time.monotonic() < deadline, "the followed vehicle never climbed"
+                time.sleep(0.1)
+            # Loaded: the frames keep to the vehicle's clock (5x real time: 1 s = 0.2 wall s).
+            start = time.monotonic()
+            time.sleep(5.0)
+            window = [(s, v) for w, s, v in seen if w >= start]
+            gaps = sorted(abs(v - s) for s, v in window)
+            assert len(gaps) > 20
+            assert gaps[len(gaps) * 9 // 10] < 1.0, gaps[-10:]
+            # A stall: 2 wall s = 10 s of the vehicle's time queue up on the follower's link.
+            stalled_at = truth.messages[-1].stamp
+            follower.proc.send_signal(signal.SIGSTOP)
+            time.sleep(2.0)
+            resumed_at = pilot.vehicle_ms / 1000.0
+            follower.proc.send_signal(signal.SIGCONT)
+            time.sleep(3.0)
+        finally:
+            pilot.stop.set()
+            if follower is not None:
+                follower.proc.send_signal(signal.SIGCONT)
+                follower.stop()
+            if external is not None:
+                external.stop()
+            truth_sub.undeclare()
+            status_sub.undeclare()
+            sub.close()
+            session.close()
+    assert resumed_at - stalled_at > 5.0  # the vehicle flew on meanwhile
+    stamps = [m.stamp for m in truth.messages]
+    # The poses that queued up during the stall were dropped, not simulated one by one
+    # (that would be a frame per 0.1 s of it): at most the stall's first read is stale.
+    inside = [t for t in stamps if stalled_at + 1.0 < t < resumed_at - 1.0]
+    assert len(inside) <= 2, inside
+    assert stamps[-1] > resumed_at  # and it went on following
+    # ... and said so: how far behind it was, and how many stale poses it dropped
+    assert max(s["behind_s"] for s in statuses) > 5.0
+    assert statuses[-1]["stale"] > 0 and statuses[-1]["behind_s"] < 1.0
+    summary = follower.wait_line("swerve sitl: followed", timeout=5)
+    assert "dropped" in summary and "behind the vehicle" in summary
