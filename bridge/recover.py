@@ -44,8 +44,16 @@ MAX_CHUNK_BYTES = 1 << 30  # an uncompressed size past this is a flipped bit, no
 _KNOWN = frozenset(int(op) for op in Opcode)
 _COMPRESSIONS = ("", "zstd", "lz4")
 # What a damaged record's parse can raise: mcap's own errors, short or garbled fields,
-# bad UTF-8 in a string, a corrupt compressed frame.
-_CORRUPT = (McapError, ValueError, struct.error, EOFError, zstandard.ZstdError, RuntimeError)
+# bad UTF-8 in a string, a length past any buffer, a corrupt compressed frame.
+_CORRUPT = (
+    McapError,
+    ValueError,
+    OverflowError,
+    struct.error,
+    EOFError,
+    zstandard.ZstdError,
+    RuntimeError,
+)
 
 
 @dataclass(frozen=True)
