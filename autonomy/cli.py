@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from bridge.errors import SwerveError
 
@@ -64,6 +65,13 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="stay up and fly missions sent to swerve/<v>/autonomy/mission (batch runner)",
     )
+    p.add_argument(
+        "--log-dir",
+        metavar="DIR",
+        type=Path,
+        help="--serve: where missions' logs go; a mission names its log relative to DIR and "
+        "never overwrites one (without it, missions that ask to record are refused)",
+    )
     p.set_defaults(func=run_fly)
 
 
@@ -96,6 +104,7 @@ def run_fly(args: argparse.Namespace) -> int:
         fence=args.fence,
         altitude=args.altitude,
         max_speed=args.max_speed,
+        log_dir=args.log_dir,
         log=lambda m: print(m, flush=True),
         signing_key=signing_secret_or_none(args.signing_key),
         ros_domain=args.domain,

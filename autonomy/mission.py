@@ -12,12 +12,17 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
+import os
 import queue
+import re
 import threading
 import time
+import traceback
 import uuid
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 from autonomy.node import FlightResult
@@ -43,6 +48,7 @@ class FlyOptions:
     fence: str | None = None  # "N0,E0,N1,E1" in local NED; default: the map
     altitude: float | None = None
     max_speed: float | None = None
+    log_dir: Path | None = None  # where missions' `record` names land (--log-dir)
     log: Callable[[str], None] = print
     ros_domain: int = 0  # `--connect zenoh`: ROS 2 domain id and namespace of PX4's topics
     ros_namespace: str | None = None  # None: PX4's for the instance
@@ -73,19 +79,114 @@ class Mission:
 
     @classmethod
     def from_json(cls, payload: bytes) -> Mission:
-        data = decode_json(payload, "autonomy/mission")
-        if not isinstance(data, dict) or "scenario" not in data:
-            raise SwerveError("autonomy/mission: expected {scenario, planner, gaze, record}")
-        scenario = parse_scenario(data["scenario"], "autonomy/mission: scenario")
-        goal = data.get("goal")
-        return cls(
-            scenario=scenario,
-            planner=str(data.get("planner") or scenario.autonomy.planner),
-            gaze=str(data.get("gaze") or scenario.autonomy.gaze),
-            goal=(float(goal[0]), float(goal[1])) if goal else None,
-            record=data.get("record"),
-            id=str(data.get("id") or uuid.uuid4().hex),
+        return parse_mission(decode_json(payload, MISSION_KEY))
+
+
+MISSION_FIELDS = ("id", "scenario", "planner", "gaze", "goal", "record")
+_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")
+# A log name is relative to the server's --log-dir: plain path parts, no "..", no dot files.
+_LOG_PART = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,127}")
+MAX_LOG_DEPTH = 4
+
+
+def parse_mission(data: Any, source: str = MISSION_KEY) -> Mission:
+    """A mission from decoded query data, validated the way a scenario file is: every field
+    typed and bounded, unknown keys rejected, errors in one line naming the key."""
+    if not isinstance(data, dict) or "scenario" not in data:
+        raise SwerveError(f"{source}: expected a mapping with {', '.join(MISSION_FIELDS)}")
+    unknown = sorted(str(k) for k in data if k not in MISSION_FIELDS)
+    if unknown:
+        raise SwerveError(
+            f"{source}: unknown key {unknown[0]!r} (known: {', '.join(MISSION_FIELDS)})"
         )
+    if not isinstance(data["scenario"], dict):
+        raise SwerveError(f"{source}: scenario: expected a mapping, got {_short(data['scenario'])}")
+    scenario = parse_scenario(data["scenario"], f"{source}: scenario")
+    from autonomy.gaze.base import available as gazes
+    from autonomy.planners.base import available as planners
+
+    planner = _choice(data.get("planner"), planners(), f"{source}: planner")
+    gaze = _choice(data.get("gaze"), gazes(), f"{source}: gaze")
+    record = data.get("record")
+    if record is not None:
+        check_log_name(record, f"{source}: record")
+    mission_id = data.get("id")
+    if mission_id is not None and not (isinstance(mission_id, str) and _ID.fullmatch(mission_id)):
+        raise SwerveError(
+            f"{source}: id: expected 1-64 of A-Z a-z 0-9 _ -, got {_short(mission_id)}"
+        )
+    return Mission(
+        scenario=scenario,
+        planner=planner or scenario.autonomy.planner,
+        gaze=gaze or scenario.autonomy.gaze,
+        goal=_goal(data.get("goal"), f"{source}: goal"),
+        record=record,
+        id=mission_id or uuid.uuid4().hex,
+    )
+
+
+def _short(value: Any) -> str:
+    return f"{value!r:.60}"
+
+
+def _choice(value: Any, names: list[str], source: str) -> str | None:
+    if value is None or (isinstance(value, str) and value in names):
+        return value
+    raise SwerveError(f"{source}: expected one of {', '.join(names)}, got {_short(value)}")
+
+
+def _goal(value: Any, source: str) -> tuple[float, float] | None:
+    """North, east in local NED metres: two finite numbers (None: the scenario's goal)."""
+    if value is None:
+        return None
+    ok = isinstance(value, (list, tuple)) and len(value) == 2
+    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    if not ok or not all(math.isfinite(v) for v in value):
+        raise SwerveError(f"{source}: expected [north, east] in metres, got {_short(value)}")
+    return float(value[0]), float(value[1])
+
+
+def check_log_name(name: Any, source: str = "record") -> Path:
+    """A log name a mission may ask for: relative, at most `MAX_LOG_DEPTH` plain parts, .mcap.
+
+    The name is all a mission chooses; where it lands is the operator's `--log-dir`."""
+    parts = name.split("/") if isinstance(name, str) else []
+    ok = 0 < len(parts) <= MAX_LOG_DEPTH and all(_LOG_PART.fullmatch(p) for p in parts)
+    if not ok or not name.endswith(".mcap"):
+        raise SwerveError(
+            f"{source}: expected a relative log name like logs/flight.mcap (plain parts, no "
+            f"'..'), got {_short(name)}"
+        )
+    return Path(name)
+
+
+def check_log_free(log_dir: Path | None, name: str, source: str = "record") -> None:
+    """Refuse at once a record that `claim_log` will refuse (it checks again, atomically)."""
+    if log_dir is None:
+        raise SwerveError(f"{source}: this autonomy records nowhere (start it with --log-dir DIR)")
+    path = Path(log_dir) / check_log_name(name, source)
+    if os.path.lexists(path):
+        raise SwerveError(f"{source}: {path} exists; a flight log is never overwritten")
+
+
+def claim_log(log_dir: Path | None, name: str, source: str = "record") -> Path:
+    """Create the empty log file `log_dir/name` for a mission's recording, never an existing
+    one, never outside `log_dir` (also through a symlink); one-line errors."""
+    if log_dir is None:
+        raise SwerveError(f"{source}: this autonomy records nowhere (start it with --log-dir DIR)")
+    root = Path(log_dir).resolve()
+    path = root / check_log_name(name, source)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not path.parent.resolve().is_relative_to(root):
+            raise SwerveError(f"{source}: {name!r} leads out of the log directory {root}")
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+    except FileExistsError:
+        raise SwerveError(f"{source}: {path} exists; a flight log is never overwritten") from None
+    except OSError as exc:
+        raise SwerveError(f"{source}: {path}: cannot create: {exc.strerror}") from None
+    os.close(fd)
+    return path
 
 
 def fly_once(mission: Mission, options: FlyOptions, session: Any) -> FlightResult:
@@ -232,8 +333,13 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
         payload = query.payload.to_bytes() if query.payload else b""
         try:
             mission = Mission.from_json(payload)
+            if mission.record is not None:
+                check_log_free(options.log_dir, mission.record, f"{MISSION_KEY}: record")
         except SwerveError as exc:
             query.reply_err(str(exc).encode())
+            return
+        except Exception as exc:  # every query is answered, whatever it holds
+            query.reply_err(f"{MISSION_KEY}: {type(exc).__name__}: {exc!s:.200}".encode())
             return
         pending.put(mission)
         query.reply(key, json.dumps({"accepted": mission.id}).encode())
@@ -250,13 +356,13 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
             try:
                 report = _fly_reporting(mission, options, session)
             except Exception as exc:
-                # A bug: say so to whoever waits for this mission, then stop serving (the
-                # state of this process is not to be trusted), rather than leave them waiting
-                # out the mission budget.
+                # A bug: say so to whoever waits for this mission, with the traceback in the
+                # log, and serve on: everything a flight holds is released by `fly_once`,
+                # and no mission may take the server down.
+                traceback.print_exc()
                 reason = f"the autonomy failed: {type(exc).__name__}: {exc}"
+                options.log(f"fly: mission {mission.id}: {reason}")
                 report = {"id": mission.id, "outcome": "error", "reason": reason}
-                results.put(json.dumps(report).encode())
-                raise
             results.put(json.dumps(report).encode())
     finally:
         alive.undeclare()
@@ -265,13 +371,27 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
 
 
 def _fly_reporting(mission: Mission, options: FlyOptions, session: Any) -> dict:
+    log = None
     try:
+        if mission.record is not None:
+            log = claim_log(options.log_dir, mission.record, f"{MISSION_KEY}: record")
+            mission = replace(mission, record=str(log))
         result = fly_once(mission, options, session)
     except SwerveError as exc:
+        _drop_if_empty(log)
         options.log(f"fly: mission {mission.id}: {exc}")
         return {"id": mission.id, "outcome": "error", "reason": str(exc)}
+    except BaseException:
+        _drop_if_empty(log)
+        raise
     options.log(f"fly: mission {mission.id}: {result.outcome}")
     return {"id": mission.id, **summary(result), "reason": result.reason}
+
+
+def _drop_if_empty(log: Path | None) -> None:
+    """A claimed log that the flight never wrote to is not left behind as an empty file."""
+    if log is not None and log.exists() and log.stat().st_size == 0:
+        log.unlink()
 
 
 def server_alive(session: Any, vehicle: str, timeout: float = 0.5) -> bool:

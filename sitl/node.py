@@ -36,6 +36,7 @@ from sitl.clock import LockstepClock, RealTimeClock
 from sitl.endpoint import MavlinkLink, instance_links
 from sitl.params import McParams
 from sitl.simulation import PHYSICS_US, Simulation, StepInfo
+from sitl.world import World
 
 MAX_CHUNK_US = 20_000  # the commander runs at least at 50 Hz of simulation time
 MAX_DATAGRAMS_PER_POLL = 256
@@ -171,9 +172,10 @@ class SitlNode:
                 if self.stats.listener_errors <= 10:
                     print(f"swerve sitl: API listener failed: {exc!r}", file=sys.stderr, flush=True)
 
-    def reset(self, scenario: Scenario) -> None:
-        """Start the world, vehicle, autopilot and clock over (call on the loop thread)."""
-        self.sim.reset(scenario)
+    def reset(self, scenario: Scenario, world: World | None = None) -> None:
+        """Start the world, vehicle, autopilot and clock over (call on the loop thread);
+        `world`: prebuilt from `scenario`. Raises, changing nothing, if it cannot be built."""
+        self.sim.reset(scenario, world)
         self.autopilot.reset()
         self.clock = self._make_clock()
         self._setpoint = None

@@ -16,7 +16,6 @@ the vehicle and the clock without restarting the process.
 from __future__ import annotations
 
 import math
-import socket
 import threading
 import time
 from collections.abc import Callable
@@ -36,6 +35,7 @@ from sitl.world import World
 
 RESET_KEY = "sim/reset"
 REMIND_PERIOD = 0.1  # wall s without a new frame before the last one is sent again
+RESET_WAIT_S = 5.0  # wall s a reset query waits for the loop thread to take it
 
 
 @dataclass(frozen=True)
@@ -250,6 +250,9 @@ class PerceptionPublisher:
             except SwerveError as exc:
                 query.reply_err(str(exc).encode())
                 return
+            except Exception as exc:  # every query is answered, whatever it holds
+                query.reply_err(f"sim/reset: {type(exc).__name__}: {exc!s:.200}".encode())
+                return
             query.reply(key, b"ok")
 
         self._queryable = self._session.declare_queryable(key, on_query)
@@ -262,8 +265,26 @@ class PerceptionPublisher:
 
 
 def parse_reset_payload(payload: bytes) -> Scenario:
-    """A scenario from a reset query (JSON, as `request_reset` sends it); one-line errors."""
+    """A scenario from a reset query (JSON, as `request_reset` sends it); one-line errors.
+
+    A mapping only: `{}` asks for the defaults, anything else (`null` too) is an error."""
+    if not payload.lstrip().startswith(b"{"):
+        raise SwerveError(
+            f"sim/reset: payload: expected a JSON scenario mapping, got {payload!r:.40}"
+        )
     return scenario_from_json(payload, "sim/reset")
+
+
+def build_world(scenario: Scenario) -> World:
+    """The world of a reset, built before the running one is touched; one-line errors."""
+    try:
+        return World(scenario)
+    except SwerveError as exc:
+        raise SwerveError(f"sim/reset: {exc}") from None
+    except (ValueError, MemoryError) as exc:
+        raise SwerveError(
+            f"sim/reset: cannot build the world: {type(exc).__name__}: {exc}"
+        ) from None
 
 
 def request_reset(session: Any, vehicle: str, scenario: Scenario, timeout: float = 5.0) -> None:
@@ -289,16 +310,27 @@ def attach_to_node(node: Any, session: Any, vehicle: str) -> PerceptionPublisher
     node.add_step_listener(lambda info: publisher.on_step_info(info, sim.world, sim.sensor))
 
     def reset(scenario: Scenario) -> None:
-        done = threading.Event()
+        world = build_world(scenario)  # here, on the query's thread: the vehicle flies on
+        done, late, failed = threading.Event(), threading.Event(), []
 
         def on_loop() -> None:
-            node.reset(scenario)
-            publisher.reset(scenario)
+            if late.is_set():  # its query was already answered with an error
+                return
+            try:
+                node.reset(scenario, world)
+                publisher.reset(scenario)
+            except Exception as exc:  # a reset that fails must not end the simulator
+                failed.append(exc)
             done.set()
 
         node.call_soon(on_loop)
-        if not done.wait(5.0):
-            raise SwerveError("sim/reset: the simulator loop did not take the reset within 5 s")
+        if not done.wait(RESET_WAIT_S):
+            late.set()
+            raise SwerveError(
+                f"sim/reset: the simulator loop did not take the reset within {RESET_WAIT_S:g} s"
+            )
+        if failed:
+            raise SwerveError(f"sim/reset: {type(failed[0]).__name__}: {failed[0]}")
 
     publisher.serve_reset(reset)
     return publisher
@@ -328,70 +360,3 @@ class PerceptionService:
         self._reminder.join(1.0)
         self.publisher.close()
         self.session.close()
-
-
-FOLLOW_WORLD_STEP = 0.02  # s: obstacles move in steps no longer than this (border reflections)
-
-
-def run_follow(
-    scenario: Scenario,
-    url: str,
-    instance: int,
-    endpoint: str | None,
-    router: str | None,
-    stop: Any = None,
-) -> int:
-    """`swerve sitl --follow URL`: virtual obstacles and a virtual sensor around a real vehicle.
-
-    The world's clock is the external autopilot's (LOCAL_POSITION_NED time_boot_ms, from its
-    first message on), so the frames pair with the telemetry `swerve fly` reads from it.
-    """
-    import signal
-
-    from bridge.mavlink import open_connection, wait_heartbeat
-    from bridge.zenoh import SessionConfig, default_endpoint, open_session, vehicle_name
-
-    stop = stop or threading.Event()
-    if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: stop.set())
-    conn = open_connection(url)
-    port = getattr(conn, "port", None)
-    if isinstance(port, socket.socket) and port.type == socket.SOCK_DGRAM:
-        # Room for a burst (an autopilot catching up after a stall), so no pose is lost.
-        port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
-    listen = endpoint or default_endpoint(instance)
-    session = open_session(SessionConfig(listen=(listen,), router=router))
-    publisher = PerceptionPublisher(session, vehicle_name(instance), scenario)
-    world, sensor = World(scenario), RaySensor(scenario.sensor)
-    world.warm_up()  # compile now, not on the first pose: a stall there loses no frame
-    try:
-        heartbeat = wait_heartbeat(conn, url, timeout=30.0)
-        target = heartbeat.get_srcSystem()
-        print(
-            f"swerve sitl: following system {target} on {url} | perception on {router or listen}"
-            f" | scenario {scenario.name}",
-            flush=True,
-        )
-        yaw = (0.0, 0.0)
-        t0: float | None = None
-        while not stop.is_set():
-            msg = conn.recv_match(
-                type=["LOCAL_POSITION_NED", "ATTITUDE"], blocking=True, timeout=0.2
-            )
-            if msg is None or msg.get_srcSystem() != target:
-                continue
-            if msg.get_type() == "ATTITUDE":
-                yaw = (msg.yaw, msg.yawspeed)
-                continue
-            t = msg.time_boot_ms / 1000.0
-            t0 = t if t0 is None else t0
-            while world.time + 1e-9 < t - t0:
-                world.step(min(FOLLOW_WORLD_STEP, t - t0 - world.time))
-            pose = Pose(t, msg.x, msg.y, yaw[0], msg.vx, msg.vy, yaw[1], -msg.z)
-            publisher.on_pose(pose, world, sensor)
-    finally:
-        publisher.close()
-        session.close()
-        conn.close()
-    return 0

@@ -135,11 +135,16 @@ class Simulation:
         )
         self.reset(scenario)
 
-    def reset(self, scenario: Scenario) -> None:
-        """Start over in `scenario`: world, vehicle at rest at the local origin, time zero."""
+    def reset(self, scenario: Scenario, world: World | None = None) -> None:
+        """Start over in `scenario`: world, vehicle at rest at the local origin, time zero.
+
+        `world`: one already built from `scenario` (off the loop thread). What can fail is
+        built first, so a scenario that cannot be built leaves the simulation as it was."""
+        world = world if world is not None else World(scenario)
+        sensor = RaySensor(scenario.sensor, sample_step_for(scenario.autonomy.profile))
         self.scenario = scenario
-        self.world = World(scenario)
-        self.sensor = RaySensor(scenario.sensor, sample_step_for(scenario.autonomy.profile))
+        self.world = world
+        self.sensor = sensor
         self.vehicle.use(scenario.vehicle.model, scenario.run.dt)
         self.vehicle.reset((0.0, 0.0, 0.0), 0.0)
         self.time_us = 0

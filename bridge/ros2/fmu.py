@@ -33,7 +33,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from bridge.ros2 import topics
-from bridge.ros2.rmw import RosNode
+from bridge.ros2.rmw import DropLog, RosNode
 from bridge.ros2.types import build, msg_class
 
 MAV_FRAME_LOCAL_NED = 1
@@ -121,7 +121,28 @@ def setpoint_message(sp: Any, mask: int, system_id: int) -> Any:
     )
 
 
+FLOAT32_MAX = 3.4028234663852886e38
+VEHICLE_CMD_RESULT_DENIED = 2
+
+
+class CommandRejected(ValueError):
+    """A vehicle_command that COMMAND_LONG cannot carry (answered DENIED, never sent)."""
+
+
+def check_command(cmd: Any) -> None:
+    """Every field of a px4_msgs VehicleCommand fits COMMAND_LONG: command a uint16, the
+    float64 params within float32 (NaN, unused, and +-inf pass, as MAVLink carries them)."""
+    if not 0 <= int(cmd.command) <= 0xFFFF:
+        raise CommandRejected(f"command: expected a MAV_CMD id 0-65535, got {cmd.command}")
+    for i in range(1, 8):
+        value = float(getattr(cmd, f"param{i}"))
+        if math.isfinite(value) and abs(value) > FLOAT32_MAX:
+            raise CommandRejected(f"param{i}: {value:g} does not fit COMMAND_LONG's float32")
+
+
 def command_message(cmd: Any) -> Any:
+    """COMMAND_LONG for a VehicleCommand; raises `CommandRejected` if it cannot carry it."""
+    check_command(cmd)
     return mavlink.MAVLink_command_long_message(
         int(cmd.target_system),
         int(cmd.target_component),
@@ -165,7 +186,8 @@ class AutopilotTopics:
         self._mode_us = -1
         self._forwarded_us = -(10**12)
         self._setpoint: Any = None
-        self.setpoints = self.commands = self.telemetry = 0
+        self.setpoints = self.commands = self.telemetry = self.rejected = 0
+        self._rejections = DropLog("/fmu/in/vehicle_command")  # one log line a second at most
         self.last_us = 0
         self._q: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0)
         self._heartbeat: Any = None
@@ -372,7 +394,24 @@ class AutopilotTopics:
 
     def _on_command(self, cmd: Any) -> None:
         self.commands += 1
-        self._to_autopilot(command_message(cmd))
+        try:
+            message = command_message(cmd)
+        except CommandRejected as exc:
+            # PX4's answer to a command it will not take: DENIED, on vehicle_command_ack.
+            self.rejected += 1
+            self._pub[topics.VEHICLE_COMMAND_ACK.name].put(
+                build(
+                    topics.VEHICLE_COMMAND_ACK.type,
+                    timestamp=self.last_us,
+                    command=int(cmd.command) & 0xFFFFFFFF,
+                    result=VEHICLE_CMD_RESULT_DENIED,
+                    target_system=cmd.source_system,
+                    target_component=cmd.source_component,
+                )
+            )
+            self._rejections.drop(f"vehicle_command {cmd.command} denied: {exc}")
+            return
+        self._to_autopilot(message)
 
     def drops(self) -> int:
         return sum(sub.drops.count for sub in self._subs)

@@ -101,6 +101,7 @@ class FlightWorker:
         fly = _swerve(
             "fly", "--serve", "--instance", instance, "--zenoh", self.endpoint,
             "--connect", f"udpin://127.0.0.1:{14540 + self.instance}", "--timeout", "60",
+            "--log-dir", str(self.directory.resolve()),
         )  # fmt: skip
         sitl = _swerve(
             "sitl", str(path), "--lockstep", "--lockstep-timeout", str(LOCKSTEP_TIMEOUT_S),
@@ -188,7 +189,7 @@ class FlightWorker:
             scenario=task.scenario,
             planner=task.trial.planner,
             gaze=task.trial.gaze,
-            record=str(log),
+            record=task.log,  # relative to the batch directory, the server's --log-dir
         )
         budget = 60.0 + WALL_PER_SIM_SECOND * task.scenario.run.timeout
         result = request_mission(

@@ -171,3 +171,25 @@ def test_px4_modes_map_to_nav_states() -> None:
     assert nav_state_of(0x03040000) == 4  # AUTO_LOITER
     assert nav_state_of(0x06040000) == 18  # AUTO_LAND
     assert nav_state_of(0x00030000) == 2  # POSCTL
+
+
+def test_a_command_that_command_long_cannot_carry_is_denied_not_sent(bridged) -> None:
+    client, vehicles, _peers = bridged
+    v5 = RosNode(client, topics.Graph.for_instance(5), "test_v5")
+    acks = Inbox()
+    v5.subscription(topics.VEHICLE_COMMAND_ACK, acks)
+    commands = v5.publisher(topics.VEHICLE_COMMAND)
+
+    def command(**fields):
+        return build(topics.VEHICLE_COMMAND.type, target_system=6, target_component=1, **fields)
+
+    try:
+        assert _wait(lambda: "/px4_5" in vehicles and commands.matched())
+        for bad in (command(command=400, param5=1e300), command(command=70_000)):
+            before = len(acks.messages)
+            assert _wait(lambda b=bad, n=before: (commands.put(b), len(acks.messages) > n)[1])
+            assert acks.last().result == 2  # DENIED: the autopilot (which ACKs 0) never saw it
+        commands.put(command(command=400, param1=1.0))
+        assert _wait(lambda: acks.last().result == 0)  # the bridge goes on
+    finally:
+        v5.close()

@@ -1,0 +1,131 @@
+"""Missions from the wire: validated like scenario files; logs only under --log-dir."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from autonomy.mission import Mission, check_log_free, check_log_name, claim_log, parse_mission
+from bridge.errors import SwerveError
+from bridge.scenario import default_scenario
+
+
+def one_line_error(data: object, *needles: str) -> str:
+    with pytest.raises(SwerveError) as info:
+        parse_mission(data)
+    text = str(info.value)
+    assert "\n" not in text and text.startswith("autonomy/mission")
+    for needle in needles:
+        assert needle in text, text
+    return text
+
+
+def test_a_mission_round_trips_through_its_json() -> None:
+    mission = Mission(
+        scenario=default_scenario(),
+        planner="mpc",
+        gaze="owl",
+        goal=(3.0, -2.5),
+        record="logs/map0001/t000-owl+mpc.mcap",
+    )
+    back = Mission.from_json(mission.to_json())
+    assert back == mission
+
+
+def test_defaults_come_from_the_scenario() -> None:
+    mission = parse_mission({"scenario": {}})
+    assert mission.planner == default_scenario().autonomy.planner
+    assert mission.goal is None and mission.record is None and len(mission.id) == 32
+
+
+@pytest.mark.parametrize(
+    ("data", "needles"),
+    [
+        ({"scenario": {}, "record": 5}, ("record", "5")),
+        ({"scenario": {}, "goal": ["a", "b"]}, ("goal", "'a'")),
+        ({"scenario": {}, "goal": [1.0]}, ("goal",)),
+        ({"scenario": {}, "goal": [float("inf"), 0.0]}, ("goal",)),
+        ({"scenario": {}, "goal": [True, False]}, ("goal",)),
+        ({"scenario": {}, "planner": "teleport"}, ("planner", "teleport", "mpc")),
+        ({"scenario": {}, "gaze": 3}, ("gaze", "3")),
+        ({"scenario": {}, "id": {"x": 1}}, ("id",)),
+        ({"scenario": {}, "id": "a/../b"}, ("id",)),
+        ({"scenario": {}, "foxglove": 8765}, ("unknown key 'foxglove'",)),
+        ({"scenario": []}, ("scenario", "mapping")),
+        ({"scenario": {"map": {"size": [1e7, 1e7]}}}, ("scenario", "size")),
+        ({"planner": "mpc"}, ("expected a mapping",)),
+        ([], ("expected a mapping",)),
+        (None, ("expected a mapping",)),
+    ],
+)
+def test_malformed_missions_are_one_line_errors(data: object, needles: tuple[str, ...]) -> None:
+    one_line_error(data, *needles)
+
+
+@pytest.mark.parametrize(
+    "payload", [b"", b"\xff\xfe", b"[", b"null", b'{"scenario": {}, "goal": NaN}', b"x" * 2_000_000]
+)
+def test_undecodable_payloads_are_one_line_errors(payload: bytes) -> None:
+    with pytest.raises(SwerveError) as info:
+        Mission.from_json(payload)
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "/etc/passwd.mcap",
+        "../flight.mcap",
+        "logs/../../flight.mcap",
+        ".hidden.mcap",
+        "flight.txt",
+        "flight",
+        "a/b/c/d/e.mcap",
+        "logs//flight.mcap",
+        "logs\\flight.mcap",
+        "",
+        "x" * 200 + ".mcap",
+    ],
+)
+def test_log_names_outside_the_policy_are_refused(name: str) -> None:
+    with pytest.raises(SwerveError, match="relative log name"):
+        check_log_name(name)
+
+
+def test_claim_creates_the_log_under_the_log_dir_only(tmp_path: Path) -> None:
+    path = claim_log(tmp_path, "logs/map0001/t000-owl+mpc.mcap")
+    assert path == tmp_path.resolve() / "logs/map0001/t000-owl+mpc.mcap"
+    assert path.exists() and path.stat().st_size == 0
+
+
+def test_an_existing_log_is_never_overwritten(tmp_path: Path) -> None:
+    (tmp_path / "flight.mcap").write_bytes(b"a finished flight")
+    with pytest.raises(SwerveError, match="never overwritten"):
+        check_log_free(tmp_path, "flight.mcap")
+    with pytest.raises(SwerveError, match="never overwritten"):
+        claim_log(tmp_path, "flight.mcap")
+    assert (tmp_path / "flight.mcap").read_bytes() == b"a finished flight"
+
+
+def test_a_symlink_cannot_lead_a_log_out_of_the_log_dir(tmp_path: Path) -> None:
+    logs, elsewhere = tmp_path / "logs", tmp_path / "elsewhere"
+    logs.mkdir()
+    elsewhere.mkdir()
+    (logs / "out").symlink_to(elsewhere)
+    with pytest.raises(SwerveError, match="out of the log directory"):
+        claim_log(logs, "out/flight.mcap")
+    target = elsewhere / "precious.mcap"
+    target.write_bytes(b"keep")
+    (logs / "link.mcap").symlink_to(target)
+    with pytest.raises(SwerveError, match="never overwritten"):
+        claim_log(logs, "link.mcap")
+    assert target.read_bytes() == b"keep" and os.listdir(elsewhere) == ["precious.mcap"]
+
+
+def test_without_a_log_dir_nothing_is_recorded(tmp_path: Path) -> None:
+    with pytest.raises(SwerveError, match="--log-dir"):
+        check_log_free(None, "flight.mcap")
+    with pytest.raises(SwerveError, match="--log-dir"):
+        claim_log(None, "flight.mcap")
