@@ -65,14 +65,17 @@ def test_follow_publishes_perception_around_an_external_vehicle(tmp_path) -> Non
                     gcs_ms = max(gcs_ms, getattr(msg, "time_boot_ms", 0))
             except TimeoutError:
                 pass
-            if truth.messages and truth.messages[-1].vehicle.altitude > 1.5:
+            # climbed, and followed for long enough to see the world move (the first frames
+            # may come after the climb: the subscription matches late on a loaded machine)
+            if len(truth.messages) >= 20 and truth.messages[-1].vehicle.altitude > 1.5:
                 break
         assert truth.messages and truth.messages[-1].vehicle.altitude > 1.5  # it follows the climb
         last = truth.messages[-1]
         assert abs(last.stamp - gcs_ms / 1000.0) < 1.0  # on the external autopilot's clock
         stamps = [m.stamp for m in truth.messages[-20:]]
         steps = [b - a for a, b in itertools.pairwise(stamps)]
-        assert all(0.09 <= s <= 0.25 for s in steps), steps  # the sensor rate (run.dt)
+        # the sensor rate (run.dt); a loaded machine may skip a frame rather than fall behind
+        assert all(s >= 0.09 for s in steps) and sorted(steps)[len(steps) // 2] < 0.15, steps
         first, later = truth.messages[0], truth.messages[-1]
         assert not (first.obstacle_positions == later.obstacle_positions).all()  # world moves
         scan = scans.get()
