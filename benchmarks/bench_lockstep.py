@@ -94,8 +94,15 @@ class _Timed:
         )
 
 
-def _fly(scenario_path: Path, lockstep: bool, goal=None, trace: Path | None = None):
-    """Fly one flight with the node in-process; (result, timings, wall seconds)."""
+def _fly(
+    scenario_path: Path,
+    lockstep: bool,
+    goal=None,
+    trace: Path | None = None,
+    connect: str = "mavlink",
+):
+    """Fly one flight with the node in-process; (result, timings, wall seconds).
+    `connect="zenoh"`: through PX4's ROS 2 topics on Zenoh instead of MAVLink."""
     from autonomy.link.base import Limits
     from autonomy.link.guard import Fence
     from autonomy.link.mavlink import MavlinkLink
@@ -107,8 +114,13 @@ def _fly(scenario_path: Path, lockstep: bool, goal=None, trace: Path | None = No
     sc = load_scenario(scenario_path)
     v = sc.vehicle
     goal = goal or (v.goal[0] - v.start[0], v.goal[1] - v.start[1])
-    link = MavlinkLink(f"udpin://127.0.0.1:{14540 + INSTANCE}")
     session = open_session(SessionConfig(connect=(ZENOH,)))
+    if connect == "zenoh":
+        from autonomy.link.zenoh import ZenohLink
+
+        link = ZenohLink(session, f"v{INSTANCE}")
+    else:
+        link = MavlinkLink(f"udpin://127.0.0.1:{14540 + INSTANCE}")
     feed = PerceptionFeed()
     handles = feed.subscribe(session, f"v{INSTANCE}")
     config = NodeConfig(
@@ -200,6 +212,28 @@ def bench_lockstep_flight(scenario_path: Path, model: str = "px4") -> float:
     print(f"  transport per step, traced    {summary_ms(transport)}"
           f"  (as below, in this flight; n={len(work)})")  # fmt: skip
     return sim_s / gap.sum()
+
+
+def bench_links(scenario_path: Path) -> None:
+    """The same lockstepped flight over MAVLink and over PX4's ROS 2 topics on Zenoh (CDR):
+    the traced transport per step of each, the Zenoh link's beside MAVLink's in this run."""
+    rows = {}
+    for connect in ("mavlink", "zenoh"):
+        trace = Path(tempfile.mkdtemp()) / f"{connect}-trace.json"
+        result, timed, _ = _fly(scenario_path, lockstep=True, trace=trace, connect=connect)
+        gap = np.asarray(timed.tick_gap)
+        _, _work, transport = _transport(timed.token_sent, timed.tick_ready, trace)
+        rows[connect] = (result, gap, transport)
+        print(f"lockstep flight over {connect}: {result.outcome}, "
+              f"{len(gap) * 0.1 / gap.sum():.1f}x real time")  # fmt: skip
+        print(f"  wall per 0.1 s control step   {summary_ms(gap)}")
+        print(f"  transport per step, traced    {summary_ms(transport)}  (n={len(transport)})")
+    step = np.median(rows["zenoh"][1]) / np.median(rows["mavlink"][1])
+    ratio = np.median(rows["zenoh"][2]) / np.median(rows["mavlink"][2])
+    print(f"  over Zenoh / over MAVLink, medians in this run: step {step:.2f}, traced transport "
+          f"{ratio:.2f} (over Zenoh the token is stamped when the SITL's loop takes it from "
+          f"the Zenoh thread, so that hand-over counts as SITL work; perception is swerve's "
+          f"JSON keys on both)")  # fmt: skip
 
 
 def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0) -> np.ndarray:
@@ -474,12 +508,17 @@ def main(argv: list[str] | None = None) -> None:
 
     parser = argparse.ArgumentParser(prog="bench_lockstep")
     parser.add_argument("--vehicle", choices=("px4", "kinematic", "both"))
+    parser.add_argument("--links", action="store_true", help="only MAVLink vs Zenoh link")
     args = parser.parse_args([] if argv is None else argv)
+    if args.links:
+        bench_links(SCENARIO)
+        return
     if args.vehicle is not None:
         models = ("px4", "kinematic") if args.vehicle == "both" else (args.vehicle,)
         bench_vehicles(SCENARIO, models)
         return
     bench_vehicles(SCENARIO)
+    bench_links(SCENARIO)
     bench_transport(SCENARIO)
     bench_protocol_floor()
     bench_round_trips()

@@ -10,7 +10,7 @@ import time
 from ros2_sdk import px4_sdk
 from sitl_support import running_sitl
 
-INSTANCE, GCS_PORT, PORT = 31, 14731, 17531
+INSTANCE, GCS_PORT, PORT = 31, 14731, 17541
 NS = f"/px4_{INSTANCE}"
 VEHICLE_CMD_DO_SET_MODE, VEHICLE_CMD_COMPONENT_ARM_DISARM = 176, 400
 NAVIGATION_STATE_OFFBOARD, ARMING_STATE_ARMED = 14, 2
@@ -113,6 +113,15 @@ def test_px4_offboard_example_climbs_to_5_m_and_holds(tmp_path) -> None:
             p = position.last()
             assert p.xy_valid and p.z_valid and math.hypot(p.x, p.y) < 0.5
             assert p.timestamp > 0 and status.last().system_id == 1 + INSTANCE
+            # The example stops: after COM_OF_LOSS_T (1 s) without OffboardControlMode the
+            # autopilot leaves OFFBOARD, as over MAVLink.
+            stopped = status.last().timestamp
+            deadline = time.monotonic() + 10.0
+            while status.last().nav_state == NAVIGATION_STATE_OFFBOARD:
+                assert time.monotonic() < deadline, "still OFFBOARD without offboard_control_mode"
+                time.sleep(0.05)
+            left = (status.last().timestamp - stopped) / 1e6
+            assert 0.9 <= left <= 3.0, left  # autopilot seconds (status comes at >= 1 Hz)
         finally:
             for entity in (*subs, mode, setpoint, command):
                 entity.close()
