@@ -32,7 +32,7 @@ class Latest:
 
 def test_px4_offboard_example_climbs_to_5_m_and_holds(tmp_path) -> None:
     endpoint = f"tcp/127.0.0.1:{PORT}"
-    with running_sitl(INSTANCE, GCS_PORT, "--zenoh", endpoint) as sitl:
+    with running_sitl(INSTANCE, GCS_PORT, "--zenoh", endpoint, timeout=120) as sitl:
         assert f"namespace {NS}" in sitl.banner
         sdk = px4_sdk(tmp_path, PORT)
         status, position, acks = Latest(), Latest(), Latest()

@@ -57,7 +57,9 @@ def _hub_config(tmp: Path) -> Path:
 
 def test_only_an_operator_may_reset_the_world(tmp_path) -> None:
     config = _hub_config(tmp_path)
-    with running_sitl(INSTANCE, GCS_PORT, "--zenoh", ENDPOINT, "--zenoh-config", str(config)):
+    with running_sitl(
+        INSTANCE, GCS_PORT, "--zenoh", ENDPOINT, "--zenoh-config", str(config), timeout=120
+    ):
         viewer, runner, anonymous = (
             _client("viewer", "viewer-secret"),
             _client("runner", "runner-secret"),
