@@ -27,7 +27,7 @@ import functools
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, NoReturn
+from typing import TYPE_CHECKING, Any, Literal, NoReturn
 
 import numpy as np
 
@@ -44,8 +44,9 @@ from bridge.scenario import (
     parse_scenario,
     scenario_to_dict,
 )
-from sitl.motion import ObstacleState
-from sitl.obstacles import generate_obstacles
+
+if TYPE_CHECKING:
+    from sitl.motion import ObstacleState
 
 Vec2 = tuple[float, float]
 Combination = AutonomyConfig  # one planner x gaze pair
@@ -432,6 +433,8 @@ def frozen_obstacles(scenario: Scenario, state: ObstacleState | None = None) -> 
     (generation keeps clear of `vehicle.start`, so regenerating would change them), and the
     scenario a flight records holds them explicitly.
     """
+    from sitl.obstacles import generate_obstacles  # numba: only when maps are expanded
+
     state = generate_obstacles(scenario) if state is None else state
     items = tuple(
         ObstacleItem((float(p[0]), float(p[1])), (float(v[0]), float(v[1])), float(r))
