@@ -22,6 +22,10 @@ def _run(*args: str) -> subprocess.CompletedProcess:
         (("/nonexistent/scenario.yaml",), "/nonexistent/scenario.yaml"),
         (("--home", "95,0,0"), "--home"),
         (("--instance", "17", "--gcs-port", "14657", "--param", "NOPE=1"), "NOPE"),
+        (("--param", "SIH_T_MAX=1e6"), "SIH_T_MAX: expected 0.5..50"),  # PX4's range first
+        (("--param", "MAV_SYS_ID=256"), "MAV_SYS_ID"),
+        (("--instance", "250"), "--instance: expected 0..249"),  # system id 1 + I <= 250
+        (("--signing-key", ""), "--signing-key"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(args: tuple[str, ...], message: str) -> None:
