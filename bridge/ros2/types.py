@@ -20,6 +20,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from bridge.errors import SwerveError
+from bridge.ros2 import fastcdr
 
 MSG_DIR = Path(__file__).resolve().parent.parent / "schemas" / "msg"
 PACKAGES = ("px4_msgs", "swerve_msgs")
@@ -104,6 +105,9 @@ def message_definition(name: str) -> str:
 
 def encode(message: Any, name: str) -> bytes:
     """CDR bytes (with encapsulation header) of a message of type `name`."""
+    fast = fastcdr.encode(message, name)
+    if fast is not None:
+        return fast
     return bytes(typestore().serialize_cdr(message, name))
 
 
@@ -111,6 +115,10 @@ def decode(payload: bytes, name: str) -> Any:
     """A message of type `name` from CDR bytes; anything malformed is a CdrDecodeError."""
     if len(payload) < 4 or payload[0] != 0 or payload[1] not in (0, 1):
         raise CdrDecodeError(f"{name}: not a CDR encapsulation header ({payload[:4].hex()})")
+    if name in fastcdr.CODECS:
+        fast = fastcdr.decode(msg_class(name), payload, name)
+        if fast is not None:
+            return fast
     try:
         return typestore().deserialize_cdr(payload, name)
     except Exception as exc:  # rosbags raises struct/index/value errors on short input
