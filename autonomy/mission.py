@@ -35,6 +35,7 @@ MISSION_KEY = "autonomy/mission"
 ALIVE_KEY = "autonomy/alive"  # a liveliness token while the mission server is up
 RESULT_KEY = "autonomy/result"  # the outcome of each mission, with its id
 ALIVE_CHECK_PERIOD = 0.5  # s between checks that the flying processes still run
+MAX_PENDING = 8  # missions accepted but not yet flying; the batch runner sends one at a time
 
 
 @dataclass(frozen=True)
@@ -325,7 +326,7 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
         for name in names:
             importlib.import_module(f"autonomy.{package}.{name}")
 
-    pending: queue.Queue = queue.Queue()
+    pending: queue.Queue = queue.Queue(MAX_PENDING)  # a flood of missions is refused
     key = vehicle_key(options.vehicle, MISSION_KEY)
     results = session.declare_publisher(vehicle_key(options.vehicle, RESULT_KEY))
 
@@ -341,7 +342,13 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
         except Exception as exc:  # every query is answered, whatever it holds
             query.reply_err(f"{MISSION_KEY}: {type(exc).__name__}: {exc!s:.200}".encode())
             return
-        pending.put(mission)
+        try:
+            pending.put_nowait(mission)
+        except queue.Full:
+            query.reply_err(
+                f"{MISSION_KEY}: {MAX_PENDING} missions already wait; send it again later".encode()
+            )
+            return
         query.reply(key, json.dumps({"accepted": mission.id}).encode())
 
     queryable = session.declare_queryable(key, on_query)

@@ -129,3 +129,52 @@ def test_without_a_log_dir_nothing_is_recorded(tmp_path: Path) -> None:
         check_log_free(None, "flight.mcap")
     with pytest.raises(SwerveError, match="--log-dir"):
         claim_log(None, "flight.mcap")
+
+
+def test_the_server_answers_every_query_and_refuses_a_flood(tmp_path: Path) -> None:
+    """`serve` on real Zenoh sessions: malformed missions get error replies, valid ones are
+    accepted until `MAX_PENDING` wait (the first is 'flying': connecting to no vehicle)."""
+    import json
+    import threading
+    import time
+
+    from autonomy.mission import MAX_PENDING, MISSION_KEY, FlyOptions, serve
+    from bridge.zenoh import SessionConfig, open_session, vehicle_key
+
+    endpoint = "tcp/127.0.0.1:17549"
+    hub = open_session(SessionConfig(listen=(endpoint,)))
+    client = open_session(SessionConfig(connect=(endpoint,)))
+    stop = threading.Event()
+    options = FlyOptions(
+        connect="udpin://127.0.0.1:14739", vehicle="v97", connect_timeout=15.0,
+        log_dir=tmp_path, log=lambda _m: None,
+    )  # fmt: skip
+    server = threading.Thread(target=serve, args=(options, hub, stop), daemon=True)
+    server.start()
+    key = vehicle_key("v97", MISSION_KEY)
+
+    def ask(payload: bytes):
+        replies = list(client.get(key, payload=payload, timeout=10.0))
+        return replies[0] if replies else None
+
+    try:
+        deadline = time.monotonic() + 60
+        while (reply := ask(b"{}")) is None:  # until the queryable is up
+            assert time.monotonic() < deadline
+        assert reply.err is not None
+        assert ask(b'{"scenario": {}, "record": 5}').err is not None
+        mission = Mission(scenario=default_scenario(), planner="mpc", gaze="owl").to_json()
+        first = ask(mission)
+        assert first.ok is not None and "accepted" in json.loads(first.ok.payload.to_bytes())
+        time.sleep(1.0)  # the server takes it off the queue and starts connecting
+        answers = [ask(mission) for _ in range(MAX_PENDING + 3)]
+        accepted = [a for a in answers if a.ok is not None]
+        refused = [a.err.payload.to_bytes().decode() for a in answers if a.err is not None]
+        assert len(accepted) == MAX_PENDING and len(refused) == 3
+        assert all("already wait" in text for text in refused)
+        assert server.is_alive()
+    finally:
+        stop.set()
+        server.join(30)
+        client.close()
+        hub.close()
