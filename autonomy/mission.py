@@ -29,6 +29,7 @@ from autonomy.node import FlightResult
 from bridge.config import decode_json, encode_json
 from bridge.errors import SwerveError
 from bridge.scenario import Scenario, parse_scenario, scenario_to_dict
+from bridge.schemas.registry import TRUTH
 from bridge.zenoh import vehicle_key
 
 MISSION_KEY = "autonomy/mission"
@@ -36,6 +37,8 @@ ALIVE_KEY = "autonomy/alive"  # a liveliness token while the mission server is u
 RESULT_KEY = "autonomy/result"  # the outcome of each mission, with its id
 ALIVE_CHECK_PERIOD = 0.5  # s between checks that the flying processes still run
 MAX_PENDING = 8  # missions accepted but not yet flying; the batch runner sends one at a time
+TRUTH_CATCH_UP_S = 10.0  # wall s a log waits for the truth of the flight's last instant
+TRUTH_STAMP_SLACK_NS = 500_000  # telemetry stamps are whole ms (time_boot_ms)
 
 
 @dataclass(frozen=True)
@@ -248,8 +251,46 @@ def fly_once(mission: Mission, options: FlyOptions, session: Any) -> FlightResul
         node = FlightNode(link, brain, config, feed=feed, log=options.log)
         result = node.run()
         if recorder is not None:
+            state = link.state()
+            if state is not None and not await_truth(recorder, options.vehicle, state.time):
+                options.log(
+                    f"fly: the log lacks the simulator's truth after "
+                    f"{recorder_truth_s(recorder, options.vehicle):.2f} s of {state.time:.2f} s "
+                    f"(not received within {TRUTH_CATCH_UP_S:g} s)"
+                )
             recorder.record_result(summary(result) | {"reason": result.reason})
     return result
+
+
+def await_truth(
+    recorder: Any, vehicle: str, until: float, timeout: float = TRUTH_CATCH_UP_S
+) -> bool:
+    """Wait until `recorder` holds the simulator's truth up to `until` (s, the newest instant
+    the vehicle link saw); False after `timeout` wall seconds.
+
+    The truth travels over Zenoh, the telemetry the flight runs on over MAVLink. A lockstepped
+    simulator steps as fast as the autonomy answers, and while landing the autonomy does not
+    wait for perception, so on a loaded machine the recorder can be seconds of flight behind
+    when the flight ends. Closing the log then would cut the flight's end off its ground
+    truth (a flight whose truth ends before OFFBOARD scored as a 0 s success), and samples
+    still on their way would reach the next flight's recorder. A recording with no truth at
+    all (no simulator publishes any) has nothing to wait for.
+    """
+    key = vehicle_key(vehicle, TRUTH)
+    target = round(until * 1e9) - TRUTH_STAMP_SLACK_NS
+    deadline = time.monotonic() + timeout
+    while True:
+        newest = recorder.newest(key)
+        if newest is None or newest >= target:
+            return True
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.005)
+
+
+def recorder_truth_s(recorder: Any, vehicle: str) -> float:
+    newest = recorder.newest(vehicle_key(vehicle, TRUTH))
+    return math.nan if newest is None else newest / 1e9
 
 
 def summary(result: FlightResult) -> dict:

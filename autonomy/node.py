@@ -440,10 +440,13 @@ class FlightNode:
                     break
                 self._last_tick_ms, self._last_tick_time = tick.stamp_ms, tick.state.time
                 self._hold_setpoint = self._hold_at(tick.state, tick.stamp_ms)
-                self._send(self._hold_setpoint)
                 status = self.link.status()
                 if not status.armed or tick.state.time - t0 > c.land_timeout:
+                    # No setpoint for the last tick: it would be a lockstepped world's token,
+                    # and the world would step past the instant the flight ended, publishing
+                    # a truth sample that the next flight's log could receive.
                     break
+                self._send(self._hold_setpoint)
             self.log("fly: landed and disarmed" if not self.link.status().armed else "fly: landing")
 
     def _command(self, send: Callable[[], int], what: str, retry_later: bool = False) -> bool:

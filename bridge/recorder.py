@@ -205,6 +205,7 @@ class Recorder:
         self._bytes = 0
         self._last_log_time = 0
         self._subscriptions: list[tuple[Any, threading.Event]] = []
+        self._newest: dict[str, int] = {}
         self._deriver = VisualDeriver() if visuals else None
         self._error: BaseException | None = None
         self._enqueue(_METADATA, METADATA_NAME, self.info.metadata(), 0)
@@ -292,6 +293,11 @@ class Recorder:
         )
         self._subscriptions.append((subscription, done))
 
+    def newest(self, key: str) -> int | None:
+        """The newest log time (ns) written on Zenoh `key`, if any: lets a flight wait for a
+        stream that travels a longer way than its own link before it closes the log."""
+        return self._newest.get(key)
+
     def record(self, suffix: str, message: Any, log_time_ns: int | None = None) -> None:
         """A typed message for `swerve/<vehicle>/<suffix>` (encoded on the recorder thread)."""
         key = f"swerve/{self.info.vehicle}/{suffix}"
@@ -344,6 +350,8 @@ class Recorder:
             data = payload if kind == _ZENOH else payload.to_json()
             t = log_time if log_time is not None else self._payload_stamp(data)
             self._last_log_time = t
+            if t > self._newest.get(key, -1):
+                self._newest[key] = t
             self._write(key, zenoh_channel, data, t, wall)
             if self._deriver is not None:
                 suffix = self._suffixes.get(key)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from bridge.channels import METADATA_NAME
+from bridge.errors import SwerveError
 from scenarios.flight_log import FlightLog, load_flight
 
 OUTCOMES = ("success", "static_collision", "dynamic_collision", "deadlock", "timeout")
@@ -242,8 +243,38 @@ def fov_fraction(log: FlightLog, start: float, end: float) -> tuple[float, ...]:
     )
 
 
+def check_own_truth(log: FlightLog, start: float) -> None:
+    """Refuse to score a log whose ground truth is not all of this one flight's.
+
+    A batch flies trial after trial on one simulator, reset in between; a log that begins
+    away from the mission's start, repeats an instant, or ends before the trial window holds
+    another flight's samples or lost its own, and scoring it would make up an outcome (a
+    success in 0 s from a truth that stopped before OFFBOARD).
+    """
+    v, where = log.scenario.vehicle, f"{log.path}: sim/truth"
+    off = math.dist(log.position[0], v.start)
+    if off > log.scenario.run.goal_tolerance:
+        x, y = log.position[0]
+        raise SwerveError(
+            f"{where}: the first vehicle pose ({x:.2f}, {y:.2f}) at t={log.t[0]:.2f} s is "
+            f"{off:.2f} m from the start ({v.start[0]:g}, {v.start[1]:g}); not scored"
+        )
+    repeats = np.flatnonzero(np.diff(log.t) <= 0.0)
+    if len(repeats):
+        raise SwerveError(
+            f"{where}: two samples at t={log.t[repeats[0]]:.2f} s (another flight's?); not scored"
+        )
+    if log.t[-1] < start - 1e-9:
+        raise SwerveError(
+            f"{where}: ends at t={log.t[-1]:.2f} s, before the trial window opens at "
+            f"t={start:.2f} s (the log lost the flight); not scored"
+        )
+
+
 def analyze(log: FlightLog) -> FlightReport:
+    """The report of one flight; a SwerveError for a log that cannot be scored honestly."""
     start = window_start(log)
+    check_own_truth(log, start)
     events = first_events(log, start)
     reported = log.reported.get("outcome")
     if events:

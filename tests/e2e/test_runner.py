@@ -88,6 +88,27 @@ def test_a_batch_has_every_flight_with_its_log(reference):
     assert (reference / "dataset.yaml").exists()
 
 
+def _point(text: str) -> np.ndarray:
+    return np.array([float(v) for v in text.split(",")])
+
+
+def test_every_row_is_the_flight_of_its_own_trial(reference):
+    """One simulator flies trial after trial, reset in between: each log must hold its own
+    flight alone, start to end, and each success must be possible at the trial's speed."""
+    for r in rows(reference):
+        log = load_flight(reference / r["log"])
+        start, goal = _point(r["start"]), _point(r["goal"])
+        tolerance = log.scenario.run.goal_tolerance
+        assert np.linalg.norm(log.position[0] - start) <= tolerance, r  # not the last trial's
+        assert np.all(np.diff(log.t) > 0.0), r  # no instant twice: no other flight's samples
+        telemetry = max(log.setpoint_t.max(), log.mode_t.max())
+        assert log.t[-1] >= telemetry - 1e-3, r  # the truth of the flight's end is in the log
+        if r["outcome"] == "success":
+            need = np.linalg.norm(goal - start) - tolerance
+            assert float(r["path_length_m"]) >= need, r
+            assert float(r["time_s"]) >= 0.9 * need / float(r["max_speed"]), r
+
+
 def test_each_row_names_the_draw_of_the_obstacles_it_flew(reference):
     """per_trial: the row's seed and start regenerate exactly the obstacles in its log."""
     maps = {m.map_id: m for m in expand_maps(load_dataset(reference / "dataset.yaml"))}

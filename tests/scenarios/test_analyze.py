@@ -16,6 +16,7 @@ from mcap.writer import Writer
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bridge"))
 from synthetic_flight import FlightScript, FlightTruth, fly
 
+from bridge.errors import SwerveError
 from bridge.recorder import Recorder, RecordingInfo
 from bridge.scenario import Scenario, parse_scenario, scenario_to_dict
 from bridge.schemas.registry import TRAJECTORY_SETPOINT, VEHICLE_STATUS
@@ -289,3 +290,59 @@ def test_truth_only_log(tmp_path: Path) -> None:
     assert report.time_in_mode_s == {} and report.setpoints.count == 0
     assert report.tracking_error_m is None and report.planner_cycle_ms is None
     assert report.time_s == pytest.approx(report.outcome_time_s)  # window from the first sample
+
+
+def _record_with(path: Path, recorded: Scenario, flown: Scenario, keep_truth) -> None:
+    """A flight of `flown` logged as `recorded`, keeping the truth samples `keep_truth` takes
+    (the autonomy said success, as it does from its own odometry)."""
+    with Recorder.to_file(path, RecordingInfo(seed=flown.seed, planner="scripted")) as recorder:
+        recorder.record_scenario(scenario_to_dict(recorded))
+
+        def emit(suffix: str, message: object) -> None:
+            if suffix != "sim/truth" or keep_truth(message):
+                recorder.record(suffix, message)
+
+        fly(flown, emit, recorder.record_mavlink, FlightScript(speed=4.0))
+        recorder.record_result({"outcome": "success"})
+
+
+def _refused(path: Path, capsys, *needles: str) -> None:
+    with pytest.raises(SwerveError) as caught:
+        analyze_file(path)
+    for needle in (str(path), *needles):
+        assert needle in str(caught.value)
+    _one_line_error(capsys, ["analyze", str(path)], *needles)
+
+
+def test_truth_that_ends_before_offboard_is_not_a_success(tmp_path: Path, capsys) -> None:
+    """The log lost its truth from before the switch to OFFBOARD (t = 1 s) on: the flying
+    process's own "success" is no outcome in 0 s and 0 m, the log is refused."""
+    path = tmp_path / "cut.mcap"
+    sc = scenario()
+    _record_with(path, sc, sc, lambda truth: truth.stamp < 0.9)
+    _refused(path, capsys, "ends at t=0.8", "before the trial window opens at t=1.00")
+
+
+def test_truth_that_does_not_begin_at_the_start_is_refused(tmp_path: Path, capsys) -> None:
+    """Truth of another flight (its vehicle elsewhere at t = 0) under this flight's scenario,
+    as when samples from before a reset reach the log."""
+    path = tmp_path / "elsewhere.mcap"
+    sc = scenario()
+    other = scenario(vehicle={"start": [20.0, 26.0], "goal": [26.0, 26.0]})
+    _record_with(path, sc, other, lambda _truth: True)
+    _refused(path, capsys, "first vehicle pose (20.00, 26.00)", "from the start (4, 4)")
+
+
+def test_a_repeated_truth_instant_is_refused(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "twice.mcap"
+    sc = scenario()
+    with Recorder.to_file(path, RecordingInfo(seed=sc.seed)) as recorder:
+        recorder.record_scenario(scenario_to_dict(sc))
+
+        def emit(suffix: str, message: object) -> None:
+            recorder.record(suffix, message)
+            if suffix == "sim/truth" and abs(message.stamp - 2.0) < 1e-9:  # type: ignore[attr-defined]
+                recorder.record(suffix, message)
+
+        fly(sc, emit, recorder.record_mavlink, FlightScript(speed=4.0))
+    _refused(path, capsys, "two samples at t=2.00")
