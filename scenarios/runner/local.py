@@ -10,15 +10,16 @@ from __future__ import annotations
 import multiprocessing as mp
 import queue
 import signal
+import sys
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from bridge.errors import RunError
+from bridge.errors import RunError, SwerveError
 from scenarios.runner.lifetime import die_with_parent
 from scenarios.runner.plan import FlightTask
 from scenarios.runner.store import FlightRow
-from scenarios.runner.worker import STOP_GRACE_S, FlightWorker
+from scenarios.runner.worker import ERRORS_LOG, STOP_GRACE_S, FlightWorker
 
 
 def _exit_on_sigterm(signum: int, frame: object) -> None:
@@ -30,12 +31,18 @@ def _worker_main(instance: int, directory: str, tasks: mp.Queue, results: mp.Que
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
     die_with_parent()
-    with FlightWorker(instance, Path(directory)) as worker:
-        while True:
-            task = tasks.get()
-            if task is None:
-                return
-            results.put(worker.run(task))
+    try:
+        with FlightWorker(instance, Path(directory)) as worker:
+            while True:
+                task = tasks.get()
+                if task is None:
+                    return
+                results.put(worker.run(task))
+    except SwerveError as exc:  # its pair would not start: one line, the parent says the rest
+        print(f"swerve: {exc}", file=sys.stderr, flush=True)
+        with (Path(directory) / ERRORS_LOG).open("a") as handle:
+            handle.write(f"{exc}\n")
+        sys.exit(1)
 
 
 def run_local(
@@ -76,7 +83,7 @@ def run_local(
                 if not any(p.is_alive() for p in procs):
                     raise RunError(
                         f"run: every flight worker died with {remaining} flights to go "
-                        f"(see {directory}/errors.log and {directory}/work/)"
+                        f"(see {directory / ERRORS_LOG} and {directory / 'work'})"
                     ) from None
                 continue
             remaining -= 1
