@@ -10,6 +10,7 @@ success against survivability there and reports the share of this batch's maps w
 from __future__ import annotations
 
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -50,11 +51,13 @@ class MetricsOptions:
     resamples: int = 500  # bootstrap resamples; 0 turns the CIs off
     plots: bool = True
     progress: bool = True
+    html: Path | None = None  # also write the self-contained HTML report here
     profile: str = DEFAULT_PROFILE  # metric definitions: default (DESIGN.md) or reference
 
 
 def run_metrics(options: MetricsOptions) -> str:
     """Compute, write and evaluate; returns the tables to print."""
+    started = time.perf_counter()
     directory = options.directory
     if not directory.is_dir():
         raise SwerveError(f"{directory}: not a directory")
@@ -144,6 +147,14 @@ def run_metrics(options: MetricsOptions) -> str:
             directory / "plots", metrics, scores, metric_labels, success, table.combinations, curves
         )
         text += ["", f"plots in {directory / 'plots'}"]
+    if options.html is not None:
+        from scenarios import html_report
+
+        data = html_report.report_data(
+            dataset, directory, rows, table, scores, metric_labels, ms_per_map, survivability
+        )
+        html_report.write_report(options.html, data.with_wall(time.perf_counter() - started))
+        text += [f"report in {options.html}"]
     return "\n".join(text)
 
 
@@ -213,8 +224,9 @@ def _ceiling_line(survivability: np.ndarray, success: np.ndarray, trials: np.nda
     now, doubled = (sampling_ceiling(survivability, success, k) for k in (n, 2 * n))
     return (
         f"sampling noise: with {n} trials per map a metric that knew each map's success "
-        f"probability (fitted on survivability) would score about SRCC {now[0]:.3f}, CV "
-        f"{now[1]:.3f}; with {2 * n}: SRCC {doubled[0]:.3f}, CV {doubled[1]:.3f}"
+        f"probability (fitted on survivability) would score about SRCC "
+        f"{report.number_or_dash(now[0])}, CV {report.number_or_dash(now[1])}; with {2 * n}: "
+        f"SRCC {report.number_or_dash(doubled[0])}, CV {report.number_or_dash(doubled[1])}"
     )
 
 

@@ -229,8 +229,13 @@ def noise_ceiling(
         success = rng.binomial(trials, probability) / trials
         score = score_metric("ceiling", values, harder_when_higher, success, resamples=0)
         out.append((score.srcc_mean, score.cv_mean))
-    srcc, cv = np.nanmean(np.array(out), axis=0)
-    return float(srcc), float(cv)
+    return _finite_mean([s for s, _ in out]), _finite_mean([c for _, c in out])
+
+
+def _finite_mean(values: list[float]) -> float:
+    """Mean of the defined values; NaN, without a warning, when none is (e.g. no CV group)."""
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else float("nan")
 
 
 def sampling_ceiling(

@@ -55,6 +55,12 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
         "--resamples", type=int, default=500, help="bootstrap resamples for CIs (0: none)"
     )
     metrics.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    metrics.add_argument(
+        "--html",
+        type=Path,
+        metavar="FILE",
+        help="also write one self-contained HTML report (tables, plots, provenance) to FILE",
+    )
     metrics.add_argument("--profile", choices=PROFILES, default=DEFAULT_PROFILE, help=_PROFILE_HELP)
     metrics.set_defaults(func=_metrics)
 
@@ -127,6 +133,7 @@ def _metrics(args: argparse.Namespace) -> int:
         also=tuple(args.also),
         resamples=args.resamples,
         plots=not args.no_plots,
+        html=args.html,
         profile=args.profile,
     )
     print(run_metrics(options))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 from pathlib import Path
+from typing import BinaryIO
 
 import matplotlib
 
@@ -82,6 +83,51 @@ def success_vs_survivability(
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def success_vs_survivability_panels(
+    path: Path | BinaryIO,
+    survivability: np.ndarray,
+    success: np.ndarray,
+    combinations: Sequence[str],
+) -> None:
+    """One panel per combination: success rate against survivability (s), the logistic fit
+    on these maps and its 1 and 2 sigma bands (sigma: the maps' spread around the fit)."""
+    cols = min(3, len(combinations))
+    rows = int(np.ceil(len(combinations) / cols))
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.6 * cols, 3.6 * rows), squeeze=False, sharey=True
+    )
+    grid = np.linspace(min(float(np.min(survivability)), 0.0), 12.0, 121)
+    for j, (ax, combo) in enumerate(zip(axes.flat, combinations, strict=False)):
+        colour = _colour(j)
+        keep = np.isfinite(success[:, j])
+        curve = fit_success_curve(survivability[keep], success[keep, j])
+        y = curve(grid)
+        for k, alpha in ((2, 0.10), (1, 0.22)):
+            ax.fill_between(
+                grid,
+                np.clip(y - k * curve.sigma, 0, 1),
+                np.clip(y + k * curve.sigma, 0, 1),
+                color=colour,
+                alpha=alpha,
+                lw=0,
+                label=f"{k} sigma",
+            )
+        ax.plot(grid, y, color=colour, label="logistic fit")
+        ax.scatter(survivability[keep], success[keep, j], s=14, color="black", label="map")
+        ax.set_title(f"{combo} (sigma {curve.sigma:.2f})", fontsize=10)
+        ax.set_xlabel("survivability S (s)")
+        ax.set_ylim(-0.05, 1.05)
+        ax.grid(alpha=0.3)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("success rate")
+    for ax in axes.flat[len(combinations) :]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100, format="png")
     plt.close(fig)
 
 

@@ -7,6 +7,7 @@ and `trials_<combination>` per planner combination.
 from __future__ import annotations
 
 import csv
+import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -160,12 +161,35 @@ def results_table(
         f"{'metric':<26} {'SRCC':>15} {'95% CI':>15} {'CV':>15} {'time/map':>10}",
     ]
     for s, label, ms in zip(scores, labels, ms_per_map, strict=True):
+        ci = f"[{number_or_dash(s.srcc_ci[0])}, {number_or_dash(s.srcc_ci[1])}]"
         lines.append(
-            f"{label:<26} {s.srcc_mean:>7.3f} +- {s.srcc_std:<5.3f}"
-            f" [{s.srcc_ci[0]:.3f}, {s.srcc_ci[1]:.3f}]"
-            f" {s.cv_mean:>7.3f} +- {s.cv_std:<5.3f} {ms:>7.2f} ms"
+            f"{label:<26} {_spread(s.srcc_mean, s.srcc_std)} {ci:>15}"
+            f" {_spread(s.cv_mean, s.cv_std)} {ms:>7.2f} ms"
+        )
+    notes = {
+        "SRCC": not all(math.isfinite(s.srcc_mean) for s in scores),
+        "CV": not all(math.isfinite(s.cv_mean) for s in scores),
+    }
+    if notes["SRCC"]:
+        lines.append("(SRCC -: every map has the same success rate, or the same metric value)")
+    if notes["CV"]:
+        lines.append(
+            "(CV -: that metric puts no two maps in one difficulty group; CV is the spread of "
+            "success within a group, undefined for a group of one map)"
         )
     return "\n".join(lines)
+
+
+def number_or_dash(value: float, spec: str = ".3f") -> str:
+    """A number, or '-' where it is undefined (NaN)."""
+    return format(value, spec) if math.isfinite(value) else "-"
+
+
+def _spread(mean: float, std: float) -> str:
+    """`mean +- std` in a 15-character column, or '-' where undefined."""
+    if not math.isfinite(mean):
+        return f"{'-':>7}{'':8}"
+    return f"{mean:>7.3f} +- {std:<5.3f}"
 
 
 def success_summary(table: SuccessTable, resamples: int = 1000, seed: int = 0) -> str:
