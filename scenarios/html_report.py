@@ -23,8 +23,10 @@ import numpy as np
 from bridge.errors import SwerveError
 from scenarios.datasets import Dataset
 from scenarios.evaluation import MetricScore
-from scenarios.runner.store import OUTCOMES, FlightRow
+from scenarios.runner.store import FlightRow
 from scenarios.success import SuccessTable
+from scenarios.table import Rate, TableRow, planner_table
+from scenarios.table_io import map_settings
 
 # The paper's SRCC / CV per metric (reference/PAPER.md), by the metric labels of swerve.
 PAPER_METRICS: dict[str, str] = {
@@ -37,56 +39,6 @@ PAPER_METRICS: dict[str, str] = {
     "VO feasibility (sparse)": "0.651 / 0.461",
     "VO feasibility (dense)": "0.658 / 0.473",
 }
-
-# The paper's Dataset I success rates (reference/PAPER.md), by `gaze+planner`.
-PAPER_SUCCESS: dict[str, float] = {
-    "fullrange+local_primitives": 0.728,
-    "lookahead+local_primitives": 0.629,
-    "owl+local_primitives": 0.561,
-    "fullrange+mpc": 0.483,
-    "fullrange+global_primitives": 0.445,
-    "lookgoal+global_primitives": 0.393,
-    "lookahead+global_primitives": 0.392,
-    "owl+global_primitives": 0.367,
-    "finean+global_primitives": 0.342,
-}
-
-
-@dataclass(frozen=True)
-class PlannerRate:
-    """One combination's success over every counted flight, with a Wilson interval."""
-
-    combination: str
-    successes: int
-    flights: int
-    low: float
-    high: float
-
-    @property
-    def rate(self) -> float:
-        return self.successes / self.flights if self.flights else math.nan
-
-
-def wilson_interval(successes: int, flights: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (95 % by default); (nan, nan) for 0."""
-    if flights <= 0:
-        return (math.nan, math.nan)
-    p = successes / flights
-    denominator = 1.0 + z * z / flights
-    centre = (p + z * z / (2 * flights)) / denominator
-    half = z / denominator * math.sqrt(p * (1 - p) / flights + z * z / (4 * flights * flights))
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def planner_rates(
-    combinations: Sequence[str], wins: np.ndarray, trials: np.ndarray
-) -> list[PlannerRate]:
-    """Per combination: successes and counted flights summed over maps (maps x combos)."""
-    out = []
-    for j, name in enumerate(combinations):
-        won, n = int(wins[:, j].sum()), int(trials[:, j].sum())
-        out.append(PlannerRate(name, won, n, *wilson_interval(won, n)))
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,8 +57,7 @@ class ReportData:
     ms_per_map: tuple[float, ...]
     survivability: np.ndarray  # (M,) s
     success: np.ndarray  # (M, J) rates
-    wins: np.ndarray  # (M, J) successful flights
-    trials: np.ndarray  # (M, J) counted flights
+    planners: tuple[TableRow, ...]  # the paper's planner table for this batch
     batch_wall_s: float | None  # first to last flight log written
     metrics_wall_s: float = math.nan
 
@@ -140,8 +91,7 @@ def report_data(
         ms_per_map=tuple(float(m) for m in ms_per_map),
         survivability=np.asarray(survivability, dtype=float),
         success=table.success,
-        wins=table.outcomes[:, :, OUTCOMES.index("success")],
-        trials=table.trials,
+        planners=planner_table(rows, map_settings(dataset)),
         batch_wall_s=batch_wall_time([directory / row.log for row in rows if row.log]),
     )
 
@@ -208,24 +158,44 @@ def metric_table(data: ReportData) -> str:
     )
 
 
-def planner_table(data: ReportData) -> str:
+def _rate(rate: Rate) -> str:
+    low, high = rate.interval
+    return f"{_fmt(rate.value)} [{_fmt(low, 2)}, {_fmt(high, 2)}]"
+
+
+def planners_table(data: ReportData) -> str:
     rows = []
-    for rate in planner_rates(data.combinations, data.wins, data.trials):
-        paper = PAPER_SUCCESS.get(rate.combination)
+    for r in data.planners:
+        paper = r.published or (math.nan,) * 3
+        speeds = ", ".join(f"{v:g}: {_fmt(rate.value, 2)}" for v, rate in r.by_speed)
         rows.append(
             [
-                rate.combination,
-                _fmt(rate.rate),
-                f"[{_fmt(rate.low)}, {_fmt(rate.high)}]",
-                str(rate.flights),
-                _fmt(paper) if paper is not None else "-",
+                r.combination,
+                str(r.flights),
+                _rate(r.success),
+                _fmt(paper[0]),
+                _rate(r.dynamic_collision),
+                _fmt(paper[1]),
+                _rate(r.deadlock),
+                _fmt(paper[2]),
+                speeds or "-",
             ]
         )
     return _table(
-        ["combination", "success", "95% Wilson interval", "flights", "paper (Dataset I)"],
+        [
+            "combination",
+            "flights",
+            "success [95% Wilson]",
+            "paper",
+            "dynamic collision",
+            "paper",
+            "deadlock",
+            "paper",
+            "success by obstacle speed (m/s)",
+        ],
         rows,
-        "Planner success over every counted flight of this batch, beside the paper's "
-        "Dataset I rates",
+        "Planner outcomes over every counted flight of this batch, beside the paper's "
+        "Dataset I values ('-' where the paper has none)",
     )
 
 
@@ -278,7 +248,7 @@ def render(data: ReportData) -> str:
 logistic fit, and its 1 and 2 sigma bands (sigma: the spread of the maps around the fit).</p>
 {curve_plot}
 <h2>Planners</h2>
-{planner_table(data)}
+{planners_table(data)}
 <h2>Provenance</h2>
 {provenance(data)}
 </body></html>

@@ -10,7 +10,6 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import pytest
 from PIL import Image
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -18,24 +17,7 @@ from report_support import synthetic_batch
 
 from scenarios.cli import main
 from scenarios.evaluation import sampling_ceiling
-from scenarios.html_report import PAPER_SUCCESS, planner_rates, wilson_interval
-
-
-def test_wilson_interval_known_values() -> None:
-    assert wilson_interval(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)
-    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
-    assert wilson_interval(10, 10) == pytest.approx((0.7225, 1.0), abs=1e-4)
-    low, high = wilson_interval(0, 0)
-    assert np.isnan(low) and np.isnan(high)
-
-
-def test_planner_rates_count_flights_not_maps() -> None:
-    wins = np.array([[3, 0], [1, 2]])
-    trials = np.array([[3, 4], [9, 2]])
-    fast, slow = planner_rates(["a", "b"], wins, trials)
-    assert (fast.successes, fast.flights, fast.rate) == (4, 12, pytest.approx(1 / 3))
-    assert (slow.successes, slow.flights) == (2, 6)
-    assert fast.low < fast.rate < fast.high
+from scenarios.table import PUBLISHED
 
 
 def _images(page: str) -> list[Image.Image]:
@@ -56,12 +38,13 @@ def test_html_report_is_one_self_contained_page(tmp_path: Path, capsys) -> None:
     images = _images(page)
     assert images[0].size[0] >= 600 and len(np.unique(np.asarray(images[0].convert("L")))) > 20
     for needle in ("survivability (sparse)", "95% CI", "fullrange+local_primitives",
-                   "finean+global_primitives", "95% Wilson interval", "paper (Dataset I)",
+                   "finean+global_primitives", "success [95% Wilson]", "paper SRCC / CV",
                    "swerve version", "tiny", "metrics wall time", "1 and 2 sigma"):  # fmt: skip
         assert needle in page, needle
     # the paper's rate stands beside this batch's for the combinations it published
     row = re.search(r"<tr><td>finean\+global_primitives</td>(.*?)</tr>", page).group(1)
-    assert f"<td>{PAPER_SUCCESS['finean+global_primitives']:.3f}</td>" in row
+    assert f"<td>{PUBLISHED['finean+global_primitives'][0]:.3f}</td>" in row
+    assert "<td>72</td>" in row  # 12 maps x 6 trials of that combination
     text = re.sub(r'src="data:[^"]*"', "", page)
     assert not re.search(r"\bnan\b", text, re.IGNORECASE)
 
