@@ -327,8 +327,12 @@ def format_report(report: FlightReport) -> str:
             "planner / gaze",
             f"{report.planner or '?'} / {report.gaze or '?'} (seed {report.seed or '?'})",
         ),
-        ("outcome", f"{report.outcome} at t={report.outcome_time_s:.2f} s{said}"),
-        ("flight time", f"{report.time_s:.2f} s"),
+        (
+            "outcome",
+            f"{report.outcome} {report.time_s:.2f} s after OFFBOARD "
+            f"(simulation time {report.outcome_time_s:.2f} s){said}",
+        ),
+        ("flight time", f"{report.time_s:.2f} s (OFFBOARD to the outcome)"),
         ("path length", f"{report.path_length_m:.2f} m"),
         ("min clearance", f"{report.min_clearance_m:.2f} m"),
         ("collisions", str(report.collisions)),

@@ -1,0 +1,123 @@
+"""The shipped Foxglove layout: in sync with its generator, on the topics swerve records,
+and its user script computes speed and clearance as `swerve analyze` does (run in Node)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bridge"))
+from synthetic_flight import FlightScript, fly
+
+from bridge.foxglove import VISUAL_TOPICS
+from bridge.recorder import Recorder, RecordingInfo
+from bridge.ros2.topics import TOPICS, Graph
+from bridge.scenario import parse_scenario, scenario_to_dict
+from scenarios.analyze import clearance_series
+from scenarios.flight_log import load_flight
+from scenarios.foxglove_layout import (
+    FLIGHT,
+    LEGACY_FLIGHT,
+    LEGACY_TRUTH,
+    SCRIPT_BODY,
+    layout,
+    script_source,
+)
+
+SHIPPED = Path(__file__).resolve().parents[2] / "docs" / "foxglove-layout.json"
+
+
+def test_shipped_file_is_the_generated_layout() -> None:
+    assert json.loads(SHIPPED.read_text()) == layout()
+
+
+def _topics(config: dict) -> set[str]:
+    found = set()
+    for panel in config["configById"].values():
+        found |= set(panel.get("topics", {}))
+        if "topicPath" in panel:
+            found.add(panel["topicPath"])
+        found |= {p["value"].split(".")[0] for p in panel.get("paths", [])}
+    return found
+
+
+def test_every_topic_is_one_swerve_records_or_the_script_makes() -> None:
+    config = layout()
+    ros2 = {Graph.for_instance(0).topic_name(t) for t in TOPICS} | {"/swerve/sim/truth"}
+    scripts = {FLIGHT, LEGACY_FLIGHT}
+    assert _topics(config) <= ros2 | set(VISUAL_TOPICS) | scripts
+    assert {"/swerve/sim/truth", "/fmu/out/vehicle_odometry", "/swerve/autonomy/plan"} <= (
+        _topics(config)
+    )
+    panels = {key.split("!")[0] for key in config["configById"]}
+    assert panels == {"3D", "Plot", "RawMessages"}
+    titles = {p["title"] for k, p in config["configById"].items() if k.startswith("Plot")}
+    assert titles == {"speed", "clearance", "yaw"}
+    # every panel of the configuration is placed in the layout tree, once
+    placed, stack = [], [config["layout"]]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, str):
+            placed.append(node)
+        else:
+            stack += [node["first"], node["second"]]
+    assert sorted(placed) == sorted(config["configById"])
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="Node.js runs the user script")
+def test_user_script_gives_speed_clearance_and_yaw_of_the_truth(tmp_path: Path) -> None:
+    sc = parse_scenario(
+        {
+            "seed": 3,
+            "map": {"size": [30.0, 30.0]},
+            "obstacles": {"items": [{"position": [15.0, 9.0], "velocity": [0.0, 0.6]}]},
+            "vehicle": {"start": [4.0, 4.0], "goal": [26.0, 26.0]},
+        }
+    )
+    path = tmp_path / "flight.mcap"
+    with Recorder.to_file(path, RecordingInfo(seed=3, planner="scripted")) as recorder:
+        recorder.record_scenario(scenario_to_dict(sc))
+        fly(sc, recorder.record, recorder.record_mavlink, FlightScript(speed=3.0))
+    with path.open("rb") as f:
+        payloads = [
+            json.loads(m.data) for _s, _c, m in make_reader(f).iter_messages(topics=[LEGACY_TRUTH])
+        ]
+    # the same truth as swerve_msgs/SimTruth lays it out (ROS 2 logs)
+    ros = [
+        {"x": p["vehicle"]["position"][0], "y": p["vehicle"]["position"][1],
+         "vx": p["vehicle"]["velocity"][0], "vy": p["vehicle"]["velocity"][1],
+         "yaw": p["vehicle"]["yaw"], "radius": p["vehicle"]["radius"],
+         "obstacles": p["obstacles"]}
+        for p in payloads
+    ]  # fmt: skip
+    script = tmp_path / "script.mjs"
+    script.write_text(script_source(LEGACY_TRUTH, LEGACY_FLIGHT))
+    runner = tmp_path / "run.mjs"
+    runner.write_text(
+        "import script from './script.mjs';\n"
+        "import { readFileSync } from 'node:fs';\n"
+        "const messages = JSON.parse(readFileSync(process.argv[2], 'utf8'));\n"
+        "console.log(JSON.stringify(messages.map((m) => script({ message: m }))));\n"
+    )
+    log = load_flight(path)
+    expected_speed = np.linalg.norm(log.velocity, axis=1)
+    for messages in (payloads, ros):
+        data = tmp_path / "messages.json"
+        data.write_text(json.dumps(messages))
+        result = subprocess.run(
+            ["node", str(runner), str(data)], capture_output=True, text=True, timeout=60
+        )
+        assert result.returncode == 0, result.stderr
+        out = json.loads(result.stdout)
+        assert len(out) == len(log.t)
+        np.testing.assert_allclose([o["speed"] for o in out], expected_speed, atol=1e-9)
+        np.testing.assert_allclose([o["clearance"] for o in out], clearance_series(log))
+        np.testing.assert_allclose([o["yaw_deg"] for o in out], np.degrees(log.yaw))
+    assert "export default function script(event)" in SCRIPT_BODY
