@@ -1,5 +1,5 @@
 # A quick batch with a real result: 9 Dataset I settings (10 / 20 / 30 obstacles at 2 / 4 /
-# 6 m/s) x 2 seeds = 18 maps, 6 seeded trials per map for each of 2 combinations = 216
+# 6 m/s) x 2 seeds = 18 maps, 4 seeded trials per map for each of 2 combinations = 144
 # flights, about 3 minutes on 2 cores (`swerve run scenarios/quick.yaml --out DIR --workers
 # 2`, then `swerve metrics DIR`). Enough for survivability's SRCC to be clearly above 0 and
 # its CV defined; rankings as tight as the paper's need the Dataset I slices.
@@ -20,7 +20,7 @@ seeds: 2
 trials:
   start_goal: grid3x3
   max_speed: [4.0]
-  per_map: 6
+  per_map: 4
 combinations:
   - {planner: local_primitives, gaze: fullrange}
   - {planner: global_primitives, gaze: finean}
