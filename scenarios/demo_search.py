@@ -25,8 +25,11 @@ from bridge.scenario import (
 )
 from sitl.world import World
 
-HEAD_STARTS = (0.6, 0.9, 1.2, 1.5, 1.8, 2.1)  # s the obstacles move before the flight starts
-CLOSE_M = (0.3, 3.0)  # the closest pass must fall in here (surface gap, m)
+HEAD_STARTS = (0.0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.4)  # s the obstacles move before the flight starts
+CLOSE_M = (0.3, 3.0)
+# Start facing the goal: the vehicle stands with yaw 0 (north) before OFFBOARD, so a goal due
+# north needs no turn first, and the flight does not hinge on the first seconds of view.
+START, GOAL = (4.0, 25.0), (46.0, 25.0)  # the closest pass must fall in here (surface gap, m)
 
 
 @dataclass(frozen=True)
@@ -80,7 +83,7 @@ def dataset1_map(count: int, speed: float, seed: int) -> Scenario:
         name="demo",
         seed=seed,
         obstacles=ObstaclesConfig(random=RandomObstacles(count=count, radius=1.0, speed=speed)),
-        vehicle=VehicleConfig(),
+        vehicle=VehicleConfig(start=START, goal=GOAL),
     )
 
 

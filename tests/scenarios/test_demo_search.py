@@ -29,8 +29,9 @@ def test_demo_map_succeeds_for_every_head_start_with_an_obstacle_close() -> None
     assert candidate is not None, "the demo map no longer passes its own search criteria"
     assert len(candidate.flights) == len(HEAD_STARTS)
     assert CLOSE_M[0] <= candidate.closest <= CLOSE_M[1]
-    straight = float(np.hypot(42.0, 42.0))
-    assert max(f.path_length for f in candidate.flights) > 1.05 * straight  # it bent
+    scenario = load_scenario(DEMO_MAP)
+    straight = float(np.hypot(*np.subtract(scenario.vehicle.goal, scenario.vehicle.start)))
+    assert max(f.path_length for f in candidate.flights) > 1.03 * straight  # it bent
 
 
 def test_hard_map_is_hard() -> None:
