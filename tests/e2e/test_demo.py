@@ -23,7 +23,8 @@ def test_demo_flies_the_built_in_scenario_and_writes_log_and_picture(tmp_path) -
     # an obstacle passed within a few metres, and the path bent around what came close
     path, clearance = float(outcome[7]), float(outcome[11])
     assert 0.0 < clearance < 3.0
-    assert path > 1.03 * math.dist((4.0, 25.0), (46.0, 25.0))  # scenarios/maps/demo.yaml
+    # scenarios/maps/demo.yaml: longer than the straight way to the edge of the 1.5 m goal
+    assert path > 1.05 * (math.dist((4.0, 25.0), (46.0, 25.0)) - 1.5)
     assert any(line.startswith("demo: map survivability") for line in demo.lines)
     hard = demo.wait_line("demo: on a hard map")
     assert "`swerve demo --hard` flies it" in hard

@@ -30,8 +30,10 @@ def test_demo_map_succeeds_for_every_head_start_with_an_obstacle_close() -> None
     assert len(candidate.flights) == len(HEAD_STARTS)
     assert CLOSE_M[0] <= candidate.closest <= CLOSE_M[1]
     scenario = load_scenario(DEMO_MAP)
+    # the straight way to the edge of the goal circle, and the flights' longer ones: they bent
     straight = float(np.hypot(*np.subtract(scenario.vehicle.goal, scenario.vehicle.start)))
-    assert max(f.path_length for f in candidate.flights) > 1.03 * straight  # it bent
+    straight -= scenario.run.goal_tolerance
+    assert max(f.path_length for f in candidate.flights) > 1.03 * straight
 
 
 def test_hard_map_is_hard() -> None:
