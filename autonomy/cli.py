@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 from bridge.errors import SwerveError
@@ -33,6 +34,11 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario", metavar="FILE", help="scenario YAML (map, goal, limits)")
     p.add_argument("--planner", choices=PLANNERS, help="trajectory planner (scenario's default)")
     p.add_argument("--gaze", choices=GAZES, help="gaze planner (scenario's default)")
+    p.add_argument(
+        "--profile",
+        choices=("swerve", "reference"),
+        help="planner rules: swerve's or the paper's reference code's (scenario's default)",
+    )
     p.add_argument("--goal", metavar="N,E", help="goal in local NED metres (scenario's goal)")
     p.add_argument("--altitude", type=float, help="flight altitude, m (scenario's)")
     p.add_argument("--max-speed", type=float, help="horizontal speed limit, m/s")
@@ -95,6 +101,9 @@ def run_fly(args: argparse.Namespace) -> int:
     from bridge.zenoh import SessionConfig, open_session, vehicle_name
 
     scenario = load_scenario(args.scenario) if args.scenario else default_scenario()
+    if args.profile is not None:
+        autonomy = dataclasses.replace(scenario.autonomy, profile=args.profile)
+        scenario = dataclasses.replace(scenario, autonomy=autonomy)
     args.connect = args.connect or f"udpin://0.0.0.0:{14540 + args.instance}"
     options = FlyOptions(
         connect=args.connect,
