@@ -581,7 +581,8 @@ class StackBrain(Brain):
         self._publisher.put(  # type: ignore[union-attr]
             Plan(
                 stamp=command.time,
-                status=_PLAN_STATUS.get(command.status, "ok"),  # type: ignore[arg-type]
+                # the stack's own deadlock verdict (its profile's rule), for the log's scoring
+                status="deadlock" if command.deadlock else _PLAN_STATUS.get(command.status, "ok"),  # type: ignore[arg-type]
                 times=traj.times,
                 positions=traj.positions,
                 velocities=traj.velocities,
