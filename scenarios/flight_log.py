@@ -333,7 +333,11 @@ def load_flight(path: str | Path, *, scans: bool = False) -> FlightLog:
     except SwerveError:
         raise
     except Exception as exc:  # the mcap reader has no single error type for corrupt data
-        raise _fail(path, f"corrupt MCAP file ({type(exc).__name__}: {exc})") from None
+        reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:200]
+        raise _fail(
+            path,
+            f"corrupt MCAP file ({reason}); `swerve analyze --recover` salvages its intact chunks",
+        ) from None
     _from_ros2(path, ros, records)
     return _assemble(path, metadata, keys, records)
 

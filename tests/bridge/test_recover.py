@@ -108,6 +108,9 @@ def test_a_corrupt_chunk_is_skipped_and_counted(log: Path, tmp_path: Path, capsy
     data[(start + end) // 2] ^= 0x10  # one flipped bit in the compressed data
     bad = tmp_path / "flipped.mcap"
     bad.write_bytes(bytes(data))
+    assert main(["analyze", str(bad)]) == 2  # as it is: one line that points at --recover
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "corrupt MCAP file" in err and "--recover" in err
     assert main(["analyze", str(bad), "--recover", "--json"]) == 0
     captured = capsys.readouterr()
     assert "1 corrupt chunks skipped" in captured.err and "Traceback" not in captured.err
