@@ -112,7 +112,7 @@ def _startup_once(env: dict[str, str]) -> tuple[float, float]:
     return first_hb, ready
 
 
-def bench_startup(runs: int = 3) -> None:
+def bench_startup(runs: int = 2) -> None:
     """Cold: numba's cache directory empty (a fresh clone); warm: the installed cache."""
     warm_env = dict(os.environ)
     figures = {}
