@@ -129,11 +129,8 @@ def fly_hard_maps(planner: str | None, gaze: str | None, seeds: int = HARD_SEEDS
 
 def vehicle_params(scenario: Scenario) -> list[str]:
     """`--param` flags giving the autopilot the scenario's yaw-rate limit (PX4 units: deg/s),
-    as the in-process closed loop does (the node then reads it back like any PX4 limit), and
-    the truth instead of EKF2's noisy estimate (SWV_EST_EKF2 = 0), as the paper's flights and
-    the datasets fly."""
-    yaw_rate = math.degrees(scenario.vehicle.max_yaw_rate)
-    return ["--param", f"MPC_YAWRAUTO_MAX={yaw_rate:.6g}", "--param", "SWV_EST_EKF2=0"]
+    as the in-process closed loop does; the node then reads it back like any PX4 limit."""
+    return ["--param", f"MPC_YAWRAUTO_MAX={math.degrees(scenario.vehicle.max_yaw_rate):.6g}"]
 
 
 def _swerve(*args: str) -> list[str]:
