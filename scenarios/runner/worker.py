@@ -107,6 +107,7 @@ class FlightWorker:
             "sitl", str(path), "--lockstep", "--lockstep-timeout", str(LOCKSTEP_TIMEOUT_S),
             "--instance", instance, "--zenoh", self.endpoint,
             "--gcs-port", str(24550 + self.instance), *vehicle_params(scenario),
+            "--param", "SWV_EST_EKF2=0",  # the datasets fly the truth, as the paper's flights
         )  # fmt: skip
         self._procs = [
             subprocess.Popen(
