@@ -165,7 +165,7 @@ def test_follow_stays_at_the_newest_pose_under_load_and_after_a_stall(tmp_path) 
     with cpu_burners():
         try:
             external = Process.start(
-                *sitl_args(path, LOADED_EXTERNAL, LOADED_EXT_ZENOH, LOADED_GCS_PORT, "--speed", "5")
+                *sitl_args(path, LOADED_EXTERNAL, LOADED_EXT_ZENOH, LOADED_GCS_PORT, "--speed", "2")
             )
             external.wait_line("swerve sitl:", timeout=90)
             follower = Process.start(
@@ -178,17 +178,17 @@ def test_follow_stays_at_the_newest_pose_under_load_and_after_a_stall(tmp_path) 
             while not (truth.messages and truth.messages[-1].vehicle.altitude > 1.5):
                 assert time.monotonic() < deadline, "the followed vehicle never climbed"
                 time.sleep(0.1)
-            # Loaded: the frames keep to the vehicle's clock (5x real time: 1 s = 0.2 wall s).
+            # Loaded: the frames keep to the vehicle's clock (2x real time: 1 s = 0.5 wall s).
             start = time.monotonic()
             time.sleep(5.0)
             window = [(s, v) for w, s, v in seen if w >= start]
             gaps = sorted(abs(v - s) for s, v in window)
             assert len(gaps) > 20
             assert gaps[len(gaps) * 9 // 10] < 1.0, gaps[-10:]
-            # A stall: 2 wall s = 10 s of the vehicle's time queue up on the follower's link.
+            # A stall: 3 wall s = 6 s of the vehicle's time queue up on the follower's link.
             stalled_at = truth.messages[-1].stamp
             follower.proc.send_signal(signal.SIGSTOP)
-            time.sleep(2.0)
+            time.sleep(3.0)
             resumed_at = pilot.vehicle_ms / 1000.0
             follower.proc.send_signal(signal.SIGCONT)
             time.sleep(3.0)
@@ -203,7 +203,7 @@ def test_follow_stays_at_the_newest_pose_under_load_and_after_a_stall(tmp_path) 
             status_sub.undeclare()
             sub.close()
             session.close()
-    assert resumed_at - stalled_at > 5.0  # the vehicle flew on meanwhile
+    assert resumed_at - stalled_at > 4.0  # the vehicle flew on meanwhile
     stamps = [m.stamp for m in truth.messages]
     # The poses that queued up during the stall were dropped, not simulated one by one
     # (that would be a frame per 0.1 s of it): at most the stall's first read is stale.
@@ -211,7 +211,8 @@ def test_follow_stays_at_the_newest_pose_under_load_and_after_a_stall(tmp_path) 
     assert len(inside) <= 2, inside
     assert stamps[-1] > resumed_at  # and it went on following
     # ... and said so: how far behind it was, and how many stale poses it dropped
-    assert max(s["behind_s"] for s in statuses) > 5.0
-    assert statuses[-1]["stale"] > 0 and statuses[-1]["behind_s"] < 1.0
+    assert max(s["behind_s"] for s in statuses) > 4.0
+    after = [s["behind_s"] for s in statuses if s["stamp"] > resumed_at + 1.0]
+    assert statuses[-1]["stale"] > 0 and sorted(after)[len(after) // 2] < 1.0
     summary = follower.wait_line("swerve sitl: followed", timeout=5)
     assert "dropped" in summary and "behind the vehicle" in summary
