@@ -241,7 +241,11 @@ class Mission:
         return self.seq >= len(self.items)
 
     def step(self, i: NavInput, dt: float) -> NavOutput:
-        while not self.finished:
+        # Bounded: every pass advances an item or flies, but a leg that ends at once without
+        # advancing (a takeoff leg already within ALT_ACCEPT on the ground) must not spin.
+        for _ in range(2 * len(self.items) + 2):
+            if self.finished:
+                break
             item = self.items[self.seq]
             if item.command not in _NAV_COMMANDS:
                 if item.command == mavlink.MAV_CMD_DO_CHANGE_SPEED:
@@ -255,6 +259,8 @@ class Mission:
             out = self._fly(item, i, dt)
             if out is not None:
                 return out
+        else:
+            return NavOutput(_hold(i.position, i.yaw) if not i.landed else None)
         return NavOutput(_hold(i.position, i.yaw) if not i.landed else None, done=True)
 
     def _fly(self, item: MissionItem, i: NavInput, dt: float) -> NavOutput | None:

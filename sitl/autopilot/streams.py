@@ -3,6 +3,10 @@
 Each stream keeps an accumulating deadline (next += interval), so a coarse scheduler tick
 never loses rate the way ``now - last >= period`` does; a stream that fell more than one
 interval behind skips ahead instead of bursting.
+
+A link streams at most MAX_LINK_RATE messages per second: when SET_MESSAGE_INTERVAL asks for
+more, every stream but HEARTBEAT is slowed by the same factor, as PX4 scales its streams to
+the link's data rate, so a client cannot make the SITL spend its time on telemetry.
 """
 
 from __future__ import annotations
@@ -55,12 +59,16 @@ GCS_RATES: dict[str, float] = {
 }
 
 
+MAX_LINK_RATE = 2000.0  # stream messages per second and link (PX4's API link: ~370)
+
+
 @dataclass
 class _Stream:
     name: str
     default_interval_us: int
-    interval_us: int  # <= 0: off
+    interval_us: int  # <= 0: off; as the client asked
     next_us: int
+    effective_us: int = 0  # as streamed: interval_us slowed to the link's budget
 
 
 class StreamSchedule:
@@ -72,7 +80,7 @@ class StreamSchedule:
         for name in BUILDERS:
             rate = rates.get(name, 0.0)
             interval = round(1e6 / rate) if rate > 0 else 0
-            self._streams[name] = _Stream(name, interval, interval, start_us)
+            self._streams[name] = _Stream(name, interval, interval, start_us, interval)
 
     def interval_us(self, name: str) -> int:
         return self._streams[name].interval_us
@@ -103,8 +111,16 @@ class StreamSchedule:
         else:
             stream.interval_us = max(int(interval_us), 1000)  # 1 kHz at most
         stream.next_us = now_us
+        self._apply_budget()
         self._next = self._earliest()
         return True
+
+    def _apply_budget(self) -> None:
+        on = [s for s in self._streams.values() if s.interval_us > 0 and s.name != "HEARTBEAT"]
+        scale = max(1.0, sum(1e6 / s.interval_us for s in on) / MAX_LINK_RATE)
+        for stream in self._streams.values():
+            slow = stream.name != "HEARTBEAT" and stream.interval_us > 0
+            stream.effective_us = round(stream.interval_us * scale) if slow else stream.interval_us
 
     def due(self, now_us: int) -> list[str]:
         """Names of the streams due at `now_us`, advancing their deadlines."""
@@ -112,7 +128,7 @@ class StreamSchedule:
         if self._next is None or self._next > now_us:
             return out
         for stream in self._streams.values():
-            interval = stream.interval_us
+            interval = stream.effective_us
             if interval > 0 and stream.next_us <= now_us:
                 out.append(stream.name)
                 stream.next_us += interval
@@ -125,7 +141,7 @@ class StreamSchedule:
         return self._next
 
     def _earliest(self) -> int | None:
-        times = [s.next_us for s in self._streams.values() if s.interval_us > 0]
+        times = [s.next_us for s in self._streams.values() if s.effective_us > 0]
         return min(times) if times else None
 
     def reset(self, now_us: int) -> None:

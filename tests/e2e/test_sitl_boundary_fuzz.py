@@ -33,7 +33,7 @@ INSTANCE, GCS_PORT = 38, 14738
 SYSTEM_ID = 1 + INSTANCE
 BLAST = 100_000
 SYNC_EVERY = 500
-SYNC_TIMEOUT = 15.0  # wall s for one PING answer, on a loaded machine
+SYNC_TIMEOUT = 30.0  # wall s for one PING answer, on a loaded machine
 ROOT = Path(__file__).resolve().parents[2]
 SYNC_TAG = 0x5357_0000_0000  # PING.time_usec of our flow-control pings
 
@@ -132,10 +132,12 @@ def client(tmp_path_factory) -> Iterator[Client]:
         )
     c = Client(proc, log, api, watch, ("127.0.0.1", 14580 + INSTANCE))
     try:
-        deadline = time.monotonic() + 60
-        while not watch.beats and time.monotonic() < deadline and c.alive():
-            time.sleep(0.1)
-        assert watch.beats, log.read_text()[-2000:]
+        # The boot heartbeat comes at once; the banner once the autopilot runs (the flight
+        # kernels may be compiling first).
+        deadline = time.monotonic() + 180
+        while time.monotonic() < deadline and c.alive() and "| scenario" not in log.read_text():
+            time.sleep(0.2)
+        assert watch.beats and "| scenario" in log.read_text(), log.read_text()[-2000:]
         time.sleep(1.0)  # past the estimator's boot: arm and climb, so the fuzz meets a flight
         arm = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
         c.send(mavlink.MAVLink_command_long_message(SYSTEM_ID, 1, arm, 0, 1, 0, 0, 0, 0, 0, 0))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from ap_harness import Harness
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -132,3 +133,17 @@ def test_do_change_speed_sets_the_auto_speed(harness: Harness) -> None:
     h.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert h.run(20.0, until=lambda: h.state.position[0] > 5.0)
     assert 1.0 < h.state.velocity[0] < 1.5 * 1.05  # at most that speed (SIH drag lags it)
+
+
+@pytest.mark.timeout(60)
+def test_a_mission_leg_that_neither_flies_nor_advances_does_not_hang_the_autopilot() -> None:
+    """MIS_TAKEOFF_ALT 0.01 and a waypoint below the ground: the takeoff leg in front of it ends
+    at once, on the ground, every time; the mission step must still return."""
+    h = Harness()
+    assert h.ap.params.set("MIS_TAKEOFF_ALT", 0.01)
+    _upload(h, [_item(h, 0, mavlink.MAV_CMD_NAV_WAYPOINT, 5.0, 0.0, -5.0)])
+    h.run(BOOT_TIME + 0.1)
+    h.set_mode(4, 4)
+    h.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    h.run(2.0)  # returns: the autopilot keeps ticking
+    assert h.sim.time_us > 2_000_000

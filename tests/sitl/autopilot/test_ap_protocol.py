@@ -8,7 +8,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from sitl.autopilot import modes
 from sitl.autopilot.params import AutopilotParams, ParamStore, ParamType, decode_value, encode_value
-from sitl.autopilot.streams import API_RATES, StreamSchedule
+from sitl.autopilot.streams import API_RATES, MAX_LINK_RATE, StreamSchedule
+from sitl.autopilot.telemetry import MESSAGE_IDS
 from sitl.params import McParams, SihParams
 
 
@@ -119,6 +120,28 @@ def test_set_message_interval() -> None:
     assert schedule.set_interval(attitude, 0, 0) and schedule.interval_us("ATTITUDE") == 10_000
     assert not schedule.set_interval(mavlink.MAVLINK_MSG_ID_HEARTBEAT, 100_000, 0)
     assert not schedule.set_interval(9999, 100_000, 0)
+
+
+def test_a_link_streams_within_its_budget_whatever_the_intervals_asked() -> None:
+    schedule = StreamSchedule(API_RATES)
+    for name, msg_id in MESSAGE_IDS.items():
+        if name != "HEARTBEAT":
+            assert schedule.set_interval(msg_id, 1000, 0)  # 1 kHz each: ~19,000 messages/s
+    counts: dict[str, int] = {}
+    for t in range(0, 2_000_000, 1000):  # 2 s on a 1 ms tick
+        for name in schedule.due(t):
+            counts[name] = counts.get(name, 0) + 1
+    assert sum(counts.values()) <= 2 * MAX_LINK_RATE + 2 * len(counts)
+    assert counts["HEARTBEAT"] == 2  # never slowed
+    assert schedule.interval_us("ATTITUDE") == 1000  # reported as asked, as PX4 does
+    for name, msg_id in MESSAGE_IDS.items():
+        if name != "HEARTBEAT":
+            schedule.set_interval(msg_id, 0, 2_000_000)  # back to the defaults: full rate
+    counts = {}
+    for t in range(2_000_000, 12_000_000, 12_000):
+        for name in schedule.due(t):
+            counts[name] = counts.get(name, 0) + 1
+    assert abs(counts["GLOBAL_POSITION_INT"] - 500) <= 1
 
 
 def test_lockstep_trio_is_sent_once_and_skips_what_the_client_switched_off() -> None:
