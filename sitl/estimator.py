@@ -26,7 +26,7 @@ import numpy as np
 
 from sitl import params as P
 from sitl._jit import kernel
-from sitl.physics import POS, VEL
+from sitl.physics import GROUNDED, POS, VEL
 
 EST_VBIAS_GAIN = 0.115  # share of the (low-passed) true velocity the estimate reads low
 EST_VBIAS_TAU = 1.0  # s
@@ -81,6 +81,11 @@ def estimate_step(x: np.ndarray, e: np.ndarray, mc: np.ndarray, dt: float) -> No
     for i in range(3):
         v_hat = x[VEL + i] - (EST_VBIAS_GAIN * e[E_VLP + i] if i < 2 else 0.0)
         e[E_POS + i] += (v_hat + EST_POS_GAIN * (x[POS + i] - e[E_POS + i])) * dt
+    if x[GROUNDED] > 0.5:  # the recorded hover wander is the flying vehicle's: none landed
+        for i in range(3):
+            e[E_NOISE_P + i] = 0.0
+            e[E_NOISE_V + i] = 0.0
+        return
     ap, av = math.exp(-dt / NOISE_POS_TAU), math.exp(-dt / NOISE_VEL_TAU)
     for i in range(3):
         sp = NOISE_POS_STD[i] * math.sqrt(1.0 - ap * ap)

@@ -63,3 +63,17 @@ def test_steady_velocity_reads_low_while_the_truth_reaches_the_setpoint() -> Non
         seen_vx.append(v.estimate.velocity[0])
     assert np.mean(true_vx) == pytest.approx(1.95, abs=0.08)  # PX4 SIH truth: 1.90-2.00
     assert np.mean(seen_vx) == pytest.approx(1.77, abs=0.08)  # PX4's LOCAL_POSITION_NED
+
+
+def test_a_landed_vehicle_publishes_where_it_stands_and_wanders_once_flying() -> None:
+    """PX4 SIH's hover wander is the flying vehicle's (its ground truth wanders as much as
+    the estimate): a vehicle on the ground publishes its truth, at rest, so a plan made at
+    take-off starts from rest and not from a wander the vehicle does not have."""
+    v = Vehicle(mc=ON, position=(0.0, 0.0, 0.0), seed=7)
+    v.arm()
+    for _ in range(100):  # 2 s armed on the ground, as before an OFFBOARD take-off
+        v.step(None, 0.02)
+        assert v.estimate.position == v.state.position
+        assert v.estimate.velocity == v.state.velocity == (0.0, 0.0, 0.0)
+    _, truth, seen = _hover(ON, 20.0, seed=7)
+    assert np.std(np.subtract(seen, truth), axis=0)[1] > 0.05  # in the air it wanders
