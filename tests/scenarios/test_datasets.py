@@ -58,8 +58,9 @@ def test_dataset2_files_have_45_maps(name: str) -> None:
 def test_quick_is_small() -> None:
     dataset = load_dataset(SCENARIOS / "quick.yaml")
     trials = expand_trials(dataset)
-    assert len(expand_maps(dataset)) == 4
-    assert len(trials) == 4 * 3 * 2
+    # 3 counts x 3 speeds x 2 seeds, 4 trials per map for each of 2 combinations.
+    assert len(expand_maps(dataset)) == 18
+    assert len(trials) == 18 * 4 * 2
     keys = {(t.map_id, t.trial, t.planner, t.gaze) for t in trials}
     assert len(keys) == len(trials)
 

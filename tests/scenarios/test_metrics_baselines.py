@@ -139,7 +139,8 @@ def test_metric_table_is_bit_identical_between_runs() -> None:
     maps = expand_maps(dataset)
     first, second = compute_map_metrics(maps), compute_map_metrics(maps)
     np.testing.assert_array_equal(first.values, second.values)
-    assert first.values.shape == (4, len(all_metrics()))
-    # More and faster obstacles: lower survivability (maps are count x speed, speed fastest).
-    s = first.column("survivability")
-    assert s[0] > s[1] and s[0] > s[2] > s[3]
+    assert first.values.shape == (18, len(all_metrics()))
+    # More and faster obstacles: lower survivability. Maps run count x speed x seed, seed
+    # fastest; a setting's mean falls with each step up in speed, and in count.
+    s = first.column("survivability").reshape(3, 3, 2).mean(axis=2)
+    assert np.all(np.diff(s, axis=0) < 0) and np.all(np.diff(s, axis=1) < 0)
