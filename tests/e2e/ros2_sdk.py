@@ -7,15 +7,11 @@ import shutil
 from pathlib import Path
 from types import ModuleType
 
-PX4_REFERENCE = Path("/work/shared/reference/px4-msgs")
+PX4_REFERENCE = Path(__file__).resolve().parents[1] / "fixtures" / "px4-msgs"
 
 
 def px4_sdk(tmp: Path, port: int) -> ModuleType:
     """The SDK module, its registry reading PX4's files and its session on `port`."""
-    import pytest
-
-    if not PX4_REFERENCE.is_dir():
-        pytest.skip("PX4 reference messages not present")
     import zenoh_ros2_sdk as sdk
     from zenoh_ros2_sdk import message_registry
 

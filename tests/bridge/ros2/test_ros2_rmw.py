@@ -127,7 +127,7 @@ def test_bad_samples_are_counted_and_dropped(sessions, capfd) -> None:
 
 def test_a_third_party_ros2_client_reads_swerves_publisher(sessions, tmp_path) -> None:
     """zenoh-ros2-sdk (its own key building, CDR and type hashing from PX4's .msg files)."""
-    from ros2_sdk import px4_sdk
+    from tests.e2e.ros2_sdk import px4_sdk
 
     hub, _spoke = sessions
     node = rmw.RosNode(hub, Graph(), "swerve_test_out")

@@ -12,13 +12,10 @@ from bridge.errors import SwerveError
 from bridge.ros2 import types
 from bridge.ros2.topics import TOPICS
 
-PX4_REFERENCE = Path("/work/shared/reference/px4-msgs")
-if not PX4_REFERENCE.is_dir():  # the reference checkout beside the repository
-    PX4_REFERENCE = Path(__file__).resolve().parents[4] / "shared" / "reference" / "px4-msgs"
+PX4_REFERENCE = Path(__file__).resolve().parents[2] / "fixtures" / "px4-msgs"
 PX4_TYPES = [name for name in types.msg_files() if name.startswith("px4_msgs/")]
 
 
-@pytest.mark.skipif(not PX4_REFERENCE.is_dir(), reason="PX4 reference messages not present")
 @pytest.mark.parametrize("name", PX4_TYPES)
 def test_each_px4_message_hashes_as_px4s_own_definition(name: str) -> None:
     reference = get_typestore(Stores.ROS2_JAZZY)
