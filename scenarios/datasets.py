@@ -347,6 +347,15 @@ def _parse_combinations(source: str, data: Any, base: Scenario) -> tuple[Combina
         return (base.autonomy,)
     if not isinstance(data, list) or not data:
         _fail(source, "combinations", "expected a non-empty list of {planner, gaze}", data)
+    for i, item in enumerate(data):
+        if isinstance(item, dict) and "profile" in item:  # a trial flies planner and gaze only
+            _fail(
+                source,
+                f"combinations[{i}].profile",
+                "a combination is a planner and a gaze; the profile is the dataset's "
+                "(base.autonomy.profile)",
+                item["profile"],
+            )
     combos = tuple(
         build(AutonomyConfig, item, source, f"combinations[{i}]") for i, item in enumerate(data)
     )

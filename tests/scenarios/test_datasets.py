@@ -136,6 +136,10 @@ def test_trial_scenario_keeps_the_map_obstacles_whatever_the_start() -> None:
             "bad.yaml: combinations[0].planner",
         ),
         ({"base": {"vehicle": {"max_speed": 0}}}, "bad.yaml: base: vehicle.max_speed"),
+        (
+            {"combinations": [{"planner": "mpc", "gaze": "owl", "profile": "reference"}]},
+            "bad.yaml: combinations[0].profile: a combination is a planner and a gaze",
+        ),
     ],
 )
 def test_bad_dataset_gives_one_line_error_naming_file_and_key(changes: dict, expected: str) -> None:
