@@ -10,11 +10,10 @@ per control period.
 from __future__ import annotations
 
 import math
-import socket
-import time
 
 import numpy as np
 import pytest
+from lockstep_client import LockstepClient
 from pymavlink.dialects.v20 import common as mavlink
 from sitl_support import SitlProcess, running_sitl
 
@@ -34,59 +33,30 @@ CLIENT_ROWS = {
 }
 
 
-class Client:
-    """A pymavlink client that answers each simulation step with a setpoint (lockstep)."""
+class Client(LockstepClient):
+    """Keeps what a PX4 client plots: LOCAL_POSITION_NED and ATTITUDE."""
 
     def __init__(self, sitl: SitlProcess) -> None:
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", sitl.api_port))
-        self.sock.settimeout(0.05)
-        self.remote = ("127.0.0.1", sitl.sitl_api_port)
-        self.sysid = sitl.system_id
-        self.mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
-        self.parser = mavlink.MAVLink(None)
-        self.time_ms = -1
+        super().__init__(sitl)
         self.lpn: list[tuple[int, float, float]] = []  # t, x, vx
         self.att: list[tuple[int, float, float, float]] = []  # t, pitch, yaw, yawspeed
 
-    def send(self, msg: object) -> None:
-        self.sock.sendto(msg.pack(self.mav), self.remote)  # type: ignore[attr-defined]
-
-    def command(self, cmd: int, *p: float) -> None:
-        params = [*p] + [math.nan] * (7 - len(p))
-        self.send(mavlink.MAVLink_command_long_message(self.sysid, 1, cmd, 0, *params))
-
-    def receive(self, until_ms: int, seconds: float = 20.0) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end and self.time_ms < until_ms:
-            try:
-                data = self.sock.recv(65535)
-            except TimeoutError:
-                continue
-            for msg in self.parser.parse_buffer(data) or []:
-                kind = msg.get_type()
-                if kind == "LOCAL_POSITION_NED":
-                    self.time_ms = max(self.time_ms, msg.time_boot_ms)
-                    self.lpn.append((msg.time_boot_ms, msg.x, msg.vx))
-                elif kind == "ATTITUDE":
-                    self.att.append((msg.time_boot_ms, msg.pitch, msg.yaw, msg.yawspeed))
+    def on_message(self, msg: mavlink.MAVLink_message) -> None:
+        kind = msg.get_type()
+        if kind == "LOCAL_POSITION_NED":
+            self.lpn.append((msg.time_boot_ms, msg.x, msg.vx))
+        elif kind == "ATTITUDE":
+            self.att.append((msg.time_boot_ms, msg.pitch, msg.yaw, msg.yawspeed))
 
     def step(self, sp: Setpoint, period_ms: int) -> None:
         """Answer the current time with `sp` and wait for the next control period."""
-        now = self.time_ms
         p, v = sp.position, sp.velocity
         mask = sum(bit for bit, value in _FIELDS(sp) if math.isnan(value)) | 0x01C0
         mask |= 0x400 if math.isnan(sp.yaw) else 0
         mask |= 0x800 if math.isnan(sp.yaw_rate) else 0
         nums = [0.0 if math.isnan(x) else x for x in (*p, *v)]
         rate = 0.0 if math.isnan(sp.yaw_rate) else sp.yaw_rate
-        self.send(
-            mavlink.MAVLink_set_position_target_local_ned_message(
-                now, self.sysid, 1, 1, mask, *nums, 0, 0, 0, 0, rate
-            )
-        )
-        self.receive(until_ms=now + period_ms)
-        assert self.time_ms == now + period_ms
+        self.setpoint(mask, *nums, 0, 0, 0, 0, rate, period_ms=period_ms, seconds=20.0)
 
 
 def _FIELDS(sp: Setpoint) -> list[tuple[int, float]]:
@@ -96,7 +66,7 @@ def _FIELDS(sp: Setpoint) -> list[tuple[int, float]]:
 def _replay(test: parity.StepTest) -> tuple[parity.Trace, parity.Trace]:
     with running_sitl(INSTANCE, GCS_PORT, "--lockstep", "--lockstep-timeout", "30") as sitl:
         c = Client(sitl)
-        c.receive(until_ms=0)
+        c.receive(until_ms=0, seconds=20.0)
         period = 100
         hold = parity.HOLD
         for _ in range(10):  # the estimator's start-up (BOOT_TIME)

@@ -3,11 +3,9 @@
 
 from __future__ import annotations
 
-import math
-import socket
-import time
 from pathlib import Path
 
+from lockstep_client import LockstepClient
 from pymavlink.dialects.v20 import common as mavlink
 from sitl_support import SitlProcess, running_sitl
 
@@ -16,61 +14,27 @@ POS_VEL_ACC_YAW = 0x0800  # MAVSDK's position + velocity + acceleration setpoint
 OFFBOARD = 6
 
 
-class Client:
+class Client(LockstepClient):
     def __init__(self, sitl: SitlProcess) -> None:
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", sitl.api_port))
-        self.sock.settimeout(0.05)
-        self.remote = ("127.0.0.1", sitl.sitl_api_port)
-        self.sysid = sitl.system_id
-        self.mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
-        self.parser = mavlink.MAVLink(None)
-        self.time_ms = -1
+        super().__init__(sitl)
         self.local: dict[int, tuple[float, ...]] = {}
         self.yaw: dict[int, float] = {}
         self.mode = -1
         self.texts: list[str] = []
 
-    def send(self, msg: object) -> None:
-        self.sock.sendto(msg.pack(self.mav), self.remote)  # type: ignore[attr-defined]
-
-    def command(self, cmd: int, *p: float) -> None:
-        params = [*p] + [math.nan] * (7 - len(p))
-        self.send(mavlink.MAVLink_command_long_message(self.sysid, 1, cmd, 0, *params))
-
-    def receive(self, until_ms: int, seconds: float = 5.0) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end and self.time_ms < until_ms:
-            try:
-                data = self.sock.recv(65535)
-            except TimeoutError:
-                continue
-            for msg in self.parser.parse_buffer(data) or []:
-                kind = msg.get_type()
-                if kind == "LOCAL_POSITION_NED":
-                    self.time_ms = max(self.time_ms, msg.time_boot_ms)
-                    self.local[msg.time_boot_ms] = (msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz)
-                elif kind == "ATTITUDE":
-                    self.yaw[msg.time_boot_ms] = msg.yaw
-                elif kind == "STATUSTEXT":
-                    self.texts.append(msg.text)
-                elif kind == "HEARTBEAT" and msg.get_srcSystem() == self.sysid:
-                    self.mode = msg.custom_mode >> 16 & 0xFF
+    def on_message(self, msg: mavlink.MAVLink_message) -> None:
+        kind = msg.get_type()
+        if kind == "LOCAL_POSITION_NED":
+            self.local[msg.time_boot_ms] = (msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz)
+        elif kind == "ATTITUDE":
+            self.yaw[msg.time_boot_ms] = msg.yaw
+        elif kind == "STATUSTEXT":
+            self.texts.append(msg.text)
+        elif kind == "HEARTBEAT" and msg.get_srcSystem() == self.sysid:
+            self.mode = msg.custom_mode >> 16 & 0xFF
 
     def step(self, p: tuple[float, ...], v: tuple[float, ...], a: tuple[float, ...], yaw: float):
-        """Answer the current time with a trajectory setpoint; wait for the next period."""
-        now = self.time_ms
-        self.send(
-            mavlink.MAVLink_set_position_target_local_ned_message(
-                now, self.sysid, 1, mavlink.MAV_FRAME_LOCAL_NED, POS_VEL_ACC_YAW, *p, *v, *a,
-                yaw, 0.0,
-            )
-        )  # fmt: skip
-        self.receive(until_ms=now + 100)
-        assert self.time_ms == now + 100, (now, self.time_ms)
-
-    def close(self) -> None:
-        self.sock.close()
+        self.setpoint(POS_VEL_ACC_YAW, *p, *v, *a, yaw, 0.0)
 
 
 def _f32(x: float) -> float:

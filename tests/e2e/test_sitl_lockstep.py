@@ -3,10 +3,9 @@ deterministically, and free-runs at real time when the autonomy goes quiet."""
 
 from __future__ import annotations
 
-import math
-import socket
 import time
 
+from lockstep_client import LockstepClient
 from pymavlink.dialects.v20 import common as mavlink
 from sitl_support import SitlProcess, running_sitl
 
@@ -15,61 +14,27 @@ TIMEOUT = 0.5  # --lockstep-timeout, wall seconds
 VELOCITY = 0x09C7
 
 
-class LockstepClient:
+class Client(LockstepClient):
     def __init__(self, sitl: SitlProcess) -> None:
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", sitl.api_port))
-        self.sock.settimeout(0.05)
-        self.remote = ("127.0.0.1", sitl.sitl_api_port)
-        self.sysid = sitl.system_id
-        self.mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
-        self.parser = mavlink.MAVLink(None)
-        self.time_ms = -1
+        super().__init__(sitl)
         self.positions: list[tuple[int, float, float, float]] = []
         self.texts: list[str] = []
 
-    def send(self, msg: object) -> None:
-        self.sock.sendto(msg.pack(self.mav), self.remote)  # type: ignore[attr-defined]
-
-    def command(self, cmd: int, *p: float) -> None:
-        params = [*p] + [math.nan] * (7 - len(p))
-        self.send(mavlink.MAVLink_command_long_message(self.sysid, 1, cmd, 0, *params))
-
-    def receive(self, until_ms: int | None = None, seconds: float = 1.0) -> None:
-        """Read telemetry for `seconds`, or until the time reaches `until_ms`."""
-        end = time.monotonic() + seconds
-        while time.monotonic() < end and (until_ms is None or self.time_ms < until_ms):
-            try:
-                data = self.sock.recv(65535)
-            except TimeoutError:
-                continue
-            for msg in self.parser.parse_buffer(data) or []:
-                kind = msg.get_type()
-                if kind == "LOCAL_POSITION_NED":
-                    self.time_ms = max(self.time_ms, msg.time_boot_ms)
-                    self.positions.append((msg.time_boot_ms, msg.x, msg.y, msg.z))
-                elif kind == "STATUSTEXT":
-                    self.texts.append(msg.text)
+    def on_message(self, msg: mavlink.MAVLink_message) -> None:
+        kind = msg.get_type()
+        if kind == "LOCAL_POSITION_NED":
+            self.positions.append((msg.time_boot_ms, msg.x, msg.y, msg.z))
+        elif kind == "STATUSTEXT":
+            self.texts.append(msg.text)
 
     def step(self, vx: float = 0.0) -> None:
-        """Answer the current time with a setpoint (the token) and wait for the next one."""
-        now = self.time_ms
-        self.send(
-            mavlink.MAVLink_set_position_target_local_ned_message(
-                now, self.sysid, 1, 1, VELOCITY, 0, 0, 0, vx, 0, 0, 0, 0, 0, 0, 0
-            )
-        )
-        self.receive(until_ms=now + 100)
-        assert self.time_ms == now + 100, (now, self.time_ms)
-
-    def close(self) -> None:
-        self.sock.close()
+        self.setpoint(VELOCITY, 0, 0, 0, vx, 0, 0, 0, 0, 0, 0, 0)
 
 
-def _flight(sitl: SitlProcess) -> LockstepClient:
+def _flight(sitl: SitlProcess) -> Client:
     """A scripted flight: arm and take off at 0.6 s (PX4's ramped climb), offboard 1 m/s
     north from 9.5 s."""
-    c = LockstepClient(sitl)
+    c = Client(sitl)
     c.receive(until_ms=0, seconds=5.0)
     assert c.time_ms == 0
     for i in range(110):
