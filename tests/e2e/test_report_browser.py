@@ -4,7 +4,6 @@ console errors, and its screenshot shows the tables and the plots."""
 from __future__ import annotations
 
 import io
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,10 +11,8 @@ import pytest
 from browser_support import Browser
 from PIL import Image
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenarios"))
-from report_support import synthetic_batch
-
 from scenarios.cli import main
+from tests.scenarios.report_support import synthetic_batch
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import yaml
 
-from scenarios.datasets import expand_maps, expand_trials, load_dataset
+from scenarios.datasets import expand_maps, expand_trials, load_dataset, obstacle_origin
 from scenarios.metrics.base import MapView
 from scenarios.metrics.survivability import survivability
 from scenarios.runner.store import FlightRow, write_csv_atomic
@@ -26,7 +26,9 @@ DATASET = {
 }
 
 
-def synthetic_batch(directory: Path, data: dict = DATASET) -> Path:
+def synthetic_batch(directory: Path, data: dict = DATASET, draws: bool = False) -> Path:
+    """Write the batch into `directory` (made here); `draws`: its rows name their obstacle
+    draw, as the runner writes them."""
     directory.mkdir(parents=True)
     (directory / "dataset.yaml").write_text(yaml.safe_dump(data))
     dataset = load_dataset(directory / "dataset.yaml")
@@ -38,10 +40,12 @@ def synthetic_batch(directory: Path, data: dict = DATASET) -> Path:
         bonus = 0.1 if t.planner == "local_primitives" else 0.0
         ok = k < round(6 * min(share[t.map_id] + bonus, 1.0))
         outcome = "success" if ok else "dynamic_collision"
+        seed, origin = obstacle_origin(maps[t.map_id], t) if draws else (-1, (0.0, 0.0))
         rows.append(
             FlightRow(
-                t.map_id, t.trial, t.planner, t.gaze, "4,4", "46,46", t.max_speed,
-                outcome, 20.0, 50.0, 0.3, f"logs/{t.map_id}-{t.trial}.mcap",
+                t.map_id, t.trial, t.planner, t.gaze, f"{t.start[0]:g},{t.start[1]:g}",
+                f"{t.goal[0]:g},{t.goal[1]:g}", t.max_speed, outcome, 20.0, 50.0, 0.3,
+                f"logs/{t.map_id}-{t.trial}.mcap", seed, f"{origin[0]:g},{origin[1]:g}",
             )
         )  # fmt: skip
     write_csv_atomic(directory / "flights.csv", rows)

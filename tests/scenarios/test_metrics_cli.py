@@ -9,49 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from report_support import DATASET, synthetic_batch
 
 from scenarios.cli import main
-from scenarios.datasets import expand_maps, expand_trials, load_dataset, obstacle_origin
+from scenarios.datasets import expand_maps, load_dataset
 from scenarios.metrics.base import MapView
-from scenarios.metrics.survivability import survivability
-from scenarios.runner.store import FlightRow, write_csv_atomic
-
-DATASET = {
-    "name": "tiny",
-    "base": {"obstacles": {"random": {"radius": 1.0}}},
-    "grid": {"obstacles.random.count": [5, 15, 30], "obstacles.random.speed": [2.0, 6.0]},
-    "seeds": 2,
-    "trials": {"start_goal": "grid3x3", "max_speed": [4.0], "per_map": 6},
-    "combinations": [
-        {"planner": "local_primitives", "gaze": "fullrange"},
-        {"planner": "global_primitives", "gaze": "finean"},
-    ],
-}
-
-
-def _batch(directory: Path, data: dict, draws: bool = False) -> None:
-    """A finished batch whose success rate follows survivability (what the paper found);
-    `draws`: its rows name their obstacle draw, as the runner writes them."""
-    directory.mkdir()
-    (directory / "dataset.yaml").write_text(yaml.safe_dump(data))
-    dataset = load_dataset(directory / "dataset.yaml")
-    maps = {m.map_id: m for m in expand_maps(dataset)}
-    share = {i: survivability(MapView(m.scenario)).survivability_s / 12.0 for i, m in maps.items()}
-    rows, seen = [], {}
-    for t in expand_trials(dataset):
-        k = seen[(t.map_id, t.planner)] = seen.get((t.map_id, t.planner), -1) + 1
-        bonus = 0.1 if t.planner == "local_primitives" else 0.0
-        ok = k < round(6 * min(share[t.map_id] + bonus, 1.0))
-        outcome = "success" if ok else "dynamic_collision"
-        seed, origin = obstacle_origin(maps[t.map_id], t) if draws else (-1, (0.0, 0.0))
-        rows.append(
-            FlightRow(
-                t.map_id, t.trial, t.planner, t.gaze, f"{t.start[0]:g},{t.start[1]:g}",
-                f"{t.goal[0]:g},{t.goal[1]:g}", t.max_speed, outcome, 20.0, 50.0, 0.3,
-                f"logs/{t.map_id}-{t.trial}.mcap", seed, f"{origin[0]:g},{origin[1]:g}",
-            )
-        )  # fmt: skip
-    write_csv_atomic(directory / "flights.csv", rows)
 
 
 def test_survivability_prints_json(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
@@ -79,7 +41,7 @@ def test_metrics_on_a_batch_writes_maps_evaluation_and_plots(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
     run = tmp_path / "run"
-    _batch(run, DATASET)
+    synthetic_batch(run, DATASET)
     assert main(["metrics", str(run), "--resamples", "50"]) == 0
     out = capsys.readouterr().out
     assert "survivability (sparse)" in out and "fullrange+local_primitives" in out
@@ -100,7 +62,7 @@ def test_metrics_on_a_batch_writes_maps_evaluation_and_plots(
 
     # Dataset II style: the same kind of batch, scored against the first one's fit.
     other = tmp_path / "other"
-    _batch(other, {**DATASET, "name": "other", "base": {"seed": 50, **DATASET["base"]}})
+    synthetic_batch(other, {**DATASET, "name": "other", "base": {"seed": 50, **DATASET["base"]}})
     assert (
         main(["metrics", str(other), "--fit-on", str(run), "--no-plots", "--resamples", "0"]) == 0
     )
@@ -125,8 +87,8 @@ def test_metrics_also_counts_another_batch_of_the_same_maps_once_per_trial(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
     first, second, third = tmp_path / "a", tmp_path / "b", tmp_path / "c"
-    _batch(first, DATASET)
-    _batch(second, {**DATASET, "trials": {**DATASET["trials"], "seed": 1}})
+    synthetic_batch(first, DATASET)
+    synthetic_batch(second, {**DATASET, "trials": {**DATASET["trials"], "seed": 1}})
     keys = [
         {
             (r["map_id"], r["trial"], r["planner"])
@@ -139,7 +101,7 @@ def test_metrics_also_counts_another_batch_of_the_same_maps_once_per_trial(
     assert main([*args, "--also", str(second), "--also", str(first)]) == 0
     out = capsys.readouterr().out
     assert f"12 maps, {len(keys[0] | keys[1])} flights" in out
-    _batch(third, {**DATASET, "seeds": 1})
+    synthetic_batch(third, {**DATASET, "seeds": 1})
     assert main([*args, "--also", str(third)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.endswith("seeds differs from " + str(first / "dataset.yaml")) and "\n" not in err
@@ -153,7 +115,7 @@ def test_metrics_reference_profile_measures_per_trial_maps_as_the_paper(
 
     data = {**DATASET, "trials": {**DATASET["trials"], "draw": "per_trial"}}
     run = tmp_path / "run"
-    _batch(run, data, draws=True)
+    synthetic_batch(run, data, draws=True)
     args = ["metrics", str(run), "--no-plots", "--resamples", "0"]
     assert main([*args, "--profile", "reference"]) == 0
     out = capsys.readouterr().out
@@ -176,7 +138,9 @@ def test_metrics_refuses_flights_of_other_obstacles(
 ) -> None:
     """A row whose recorded draw is not the dataset's: one line, exit 2, nothing written."""
     run = tmp_path / "run"
-    _batch(run, {**DATASET, "trials": {**DATASET["trials"], "draw": "per_trial"}}, draws=True)
+    synthetic_batch(
+        run, {**DATASET, "trials": {**DATASET["trials"], "draw": "per_trial"}}, draws=True
+    )
     path = run / "flights.csv"
     rows = list(csv.reader(path.open()))
     rows[3][-1] = "25.5,25.5"  # as if drawn clear of another start
