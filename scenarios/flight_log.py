@@ -29,6 +29,7 @@ from bridge.channels import (
     SCENARIO_TOPIC,
 )
 from bridge.errors import SwerveError
+from bridge.ros2.fmu import MODE_NAMES
 from bridge.scenario import Scenario, parse_scenario
 from bridge.schemas import Plan, Scan, SimTruth, VehicleStatus
 from bridge.schemas.codec import SchemaDecodeError
@@ -43,22 +44,6 @@ from bridge.schemas.registry import (
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
-# VehicleStatus.nav_state -> the mode names PX4's commander prints (as HEARTBEATs decode).
-NAV_STATE_MODES = {
-    0: "MANUAL",
-    1: "ALTCTL",
-    2: "POSCTL",
-    3: "AUTO.MISSION",
-    4: "AUTO.LOITER",
-    5: "AUTO.RTL",
-    10: "ACRO",
-    12: "DESCEND",
-    13: "TERMINATION",
-    14: "OFFBOARD",
-    15: "STABILIZED",
-    17: "AUTO.TAKEOFF",
-    18: "AUTO.LAND",
-}
 
 _HEARTBEAT = 0
 _COMMAND_ACK = 77
@@ -414,12 +399,11 @@ def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -
     ros_statuses = records.get(("ros2", VEHICLE_STATUS), [])
     if statuses:
         modes = [
-            (s.timestamp * 1e-6, NAV_STATE_MODES.get(s.nav_state, s.nav_state_name))
-            for s in statuses
+            (s.timestamp * 1e-6, MODE_NAMES.get(s.nav_state, s.nav_state_name)) for s in statuses
         ]
     elif ros_statuses:
         modes = [
-            (s.timestamp * 1e-6, NAV_STATE_MODES.get(int(s.nav_state), f"NAV_{s.nav_state}"))
+            (s.timestamp * 1e-6, MODE_NAMES.get(int(s.nav_state), f"NAV_{s.nav_state}"))
             for s in ros_statuses
         ]
     else:

@@ -34,6 +34,7 @@ from autonomy.link.wake import WakePipe, wait_readable
 from bridge.errors import SwerveError
 from bridge.mavlink import body_to_ned
 from bridge.ros2 import topics
+from bridge.ros2.fmu import MODE_NAMES
 from bridge.ros2.rmw import RosNode
 from bridge.ros2.types import build, msg_class
 
@@ -43,21 +44,6 @@ COMMAND_RETRIES = 3
 COMMAND_RETRY_PERIOD = 0.5  # wall s
 VELOCITY_FRAME_NED, VELOCITY_FRAME_BODY_FRD = 1, 3
 ARMING_STATE_ARMED = 2
-
-# VehicleStatus.nav_state -> the PX4 mode names the node uses.
-_MODE_NAMES: dict[int, str] = {
-    0: "MANUAL",
-    1: "ALTCTL",
-    2: "POSCTL",
-    3: "AUTO.MISSION",
-    4: "AUTO.LOITER",
-    5: "AUTO.RTL",
-    10: "ACRO",
-    14: "OFFBOARD",
-    15: "STABILIZED",
-    17: "AUTO.TAKEOFF",
-    18: "AUTO.LAND",
-}
 
 
 def graph_of(vehicle: str, domain: int = 0, namespace: str | None = None) -> topics.Graph:
@@ -171,7 +157,7 @@ class ZenohLink(VehicleLink):
         in_air = s.takeoff_time > 0
         nav = int(s.nav_state)
         return VehicleStatus(
-            mode=_MODE_NAMES.get(nav, f"NAV_STATE_{nav}"),
+            mode=MODE_NAMES.get(nav, f"NAV_STATE_{nav}"),
             armed=s.arming_state == ARMING_STATE_ARMED,
             in_air=in_air,
             landed=not in_air,

@@ -64,6 +64,24 @@ NAV_STATES: dict[tuple[int, int], int] = {
 }
 
 
+# VehicleStatus.nav_state -> the mode names PX4's commander prints (as HEARTBEATs decode).
+MODE_NAMES: dict[int, str] = {
+    0: "MANUAL",
+    1: "ALTCTL",
+    2: "POSCTL",
+    3: "AUTO.MISSION",
+    4: "AUTO.LOITER",
+    5: "AUTO.RTL",
+    10: "ACRO",
+    12: "DESCEND",
+    13: "TERMINATION",
+    14: "OFFBOARD",
+    15: "STABILIZED",
+    17: "AUTO.TAKEOFF",
+    18: "AUTO.LAND",
+}
+
+
 def nav_state_of(custom_mode: int) -> int:
     """PX4's nav_state for a HEARTBEAT custom_mode (AUTO.READY reads as Hold)."""
     main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
