@@ -79,9 +79,22 @@ class Salvage:
     messages: list[Message] = field(default_factory=list)
     metadata: list[Metadata] = field(default_factory=list)
     attachments: list[Attachment] = field(default_factory=list)
+    loose: list[Message] = field(default_factory=list)
+    """Messages outside any chunk: no CRC covers them (see `settle`)."""
+    chunked: bool = False
     corrupt_chunks: int = 0
     lost_bytes: int = 0
     footer: bool = False
+
+    def settle(self) -> Salvage:
+        """Keep messages outside chunks only in a file without chunks. In a chunked file (the
+        recorder chunks every message) a loose one has no CRC and is most likely another
+        record hit by a flipped bit: a MessageIndex whose opcode flipped parses as a
+        Message of a real channel and time, with garbage for data."""
+        if not self.chunked:
+            self.messages.extend(self.loose)
+        self.loose = []
+        return self
 
     def add(self, record: object) -> None:
         if isinstance(record, Schema):
@@ -235,14 +248,17 @@ def scan(data: bytes | mmap.mmap) -> Salvage:
         opcode, end = framed
         if opcode == Opcode.DATA_END:
             _read_summary(data, end, found)
-            return found
+            return found.settle()
         body = bytes(data[pos + HEAD : end])
         try:
             if opcode == Opcode.CHUNK:
                 for record in _chunk_records(body):
                     found.add(record)
+                found.chunked = True
+            elif isinstance(record := _parse(opcode, body), Message):
+                found.loose.append(record)
             else:
-                found.add(_parse(opcode, body))
+                found.add(record)
         except _Corrupt:
             found.corrupt_chunks += opcode == Opcode.CHUNK
             # The length may be what was hit: look for the next record inside this one too.
@@ -251,7 +267,7 @@ def scan(data: bytes | mmap.mmap) -> Salvage:
             pos = nxt
             continue
         pos = end
-    return found
+    return found.settle()
 
 
 def _read_summary(data: bytes | mmap.mmap, pos: int, found: Salvage) -> None:

@@ -135,6 +135,19 @@ def test_a_flipped_chunk_length_loses_only_that_chunk(log: Path, tmp_path: Path)
     assert len(original) - len(got) < len(original) // 4
 
 
+def test_a_message_index_flipped_into_a_message_invents_nothing(log: Path, tmp_path: Path) -> None:
+    """0x07 (MessageIndex) ^ 0x02 is 0x05 (Message): the index after a chunk then parses as
+    a message of a real channel at a real time with garbage for data, and no CRC covers it."""
+    data = bytearray(log.read_bytes())
+    _start, end = chunk_offsets(bytes(data))[3]
+    assert data[end] == 0x07  # the chunk's first MessageIndex record
+    data[end] ^= 0x02
+    bad = tmp_path / "index.mcap"
+    bad.write_bytes(bytes(data))
+    recover(bad, tmp_path / "fixed.mcap")
+    assert messages(tmp_path / "fixed.mcap") == messages(log)
+
+
 def test_random_bit_flips_never_crash_and_never_invent(log: Path, tmp_path: Path) -> None:
     data = log.read_bytes()
     original = set(messages(log))
