@@ -56,7 +56,10 @@ VEHICLE_COMMAND = _px4("/fmu/in/vehicle_command", "VehicleCommand", FMU_IN)
 SCAN = Topic("/swerve/perception/scan", "sensor_msgs/msg/LaserScan", SENSOR)
 DETECTIONS = Topic("/swerve/perception/detections", "swerve_msgs/msg/Detections", SENSOR)
 TRUTH = Topic("/swerve/sim/truth", "swerve_msgs/msg/SimTruth", RELIABLE)
-PLAN_PATH = Topic("/swerve/autonomy/plan", "nav_msgs/msg/Path", RELIABLE)
+PLAN = Topic("/swerve/autonomy/plan", "swerve_msgs/msg/Plan", RELIABLE)
+PLAN_PATH = Topic("/swerve/autonomy/path", "nav_msgs/msg/Path", RELIABLE)
+# The pose each scan was taken from (map -> base_link), as tf2 and Foxglove look for it.
+TF = Topic("/tf", "tf2_msgs/msg/TFMessage", Qos(depth=100))  # tf2_ros broadcaster QoS
 
 FMU_OUT_TOPICS = (
     VEHICLE_ODOMETRY,
@@ -68,7 +71,8 @@ FMU_OUT_TOPICS = (
     TIMESYNC_STATUS,
 )
 FMU_IN_TOPICS = (OFFBOARD_CONTROL_MODE, TRAJECTORY_SETPOINT, VEHICLE_COMMAND)
-TOPICS = (*FMU_OUT_TOPICS, *FMU_IN_TOPICS, SCAN, DETECTIONS, TRUTH, PLAN_PATH)
+SWERVE_TOPICS = (SCAN, TF, DETECTIONS, TRUTH, PLAN, PLAN_PATH)
+TOPICS = (*FMU_OUT_TOPICS, *FMU_IN_TOPICS, *SWERVE_TOPICS)
 
 
 def add_ros2_arguments(parser: Any) -> None:

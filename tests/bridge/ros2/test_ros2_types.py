@@ -32,11 +32,26 @@ def test_every_px4_type_the_topic_table_names_is_shipped() -> None:
     assert len(PX4_TYPES) == 10
 
 
-def test_standard_types_are_jazzys() -> None:
-    # sensor_msgs/msg/LaserScan as ROS 2 Jazzy announces it
-    assert types.type_hash("sensor_msgs/msg/LaserScan") == (
-        "RIHS01_64c191398013af96509d518dac71d5164f9382553fce5c1f8cca5be7924bd828"
-    )
+# The RIHS01 hashes ROS 2 Jazzy's own packages announce for the standard types swerve
+# publishes (as `ros2 topic info -v` prints them; rmw_zenoh keys carry them).
+JAZZY_HASHES = {
+    "sensor_msgs/msg/LaserScan": "64c191398013af96509d518dac71d5164f9382553fce5c1f8cca5be7924bd828",
+    "tf2_msgs/msg/TFMessage": "e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",
+    "nav_msgs/msg/Path": "1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b",
+    "visualization_msgs/msg/MarkerArray": (
+        "86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf"
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(JAZZY_HASHES))
+def test_standard_types_are_jazzys(name: str) -> None:
+    assert types.type_hash(name) == f"RIHS01_{JAZZY_HASHES[name]}"
+
+
+def test_every_standard_type_of_the_topic_table_has_its_jazzy_hash() -> None:
+    standard = {t.type for t in TOPICS if not t.type.startswith(("px4_msgs/", "swerve_msgs/"))}
+    assert standard <= set(JAZZY_HASHES)
 
 
 def test_dds_names_both_ways() -> None:
