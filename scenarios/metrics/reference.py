@@ -12,10 +12,16 @@ default definitions of DESIGN.md, under the same column names:
 - timing: the environment steps once before the first check, then each 0.1 s check
   precedes the next step; a sample first touched at check k (after k + 1 steps) scores
   k dt - dt, clipped at 0, and one never touched T - dt (11.9 s of a 12 s horizon);
-- global survivability: the 4 x 4 sub-grid of every second sample from the first (the
-  reference uses only that one), 24 s of checks, released at 0, 4, ..., 20 s; a release
-  scores the time to the first check at or after it where any MAV of the sub-grid is
-  touched, less dt, clipped at 0; the metric is the mean over the six releases.
+- global survivability (the reference's `script/survivability_calculator.py` at 1249b82,
+  which records each cell's contacts over 24 s, and `script/result_plot.py`, which scores
+  them): the 4 x 4 sub-grid of every second sample from the first, 240 checks of 0.1 s
+  with the same timing; a release at check 0, 40, ..., 200 scores the checks from it to the
+  first one at or after it where any MAV of the sub-grid is touched (to the record's end
+  when none is), with no step subtracted; the metric is the mean over the six releases,
+  here in seconds (the code's own number is in checks, ten times this). The code files a
+  contact at check k under index int(t_k / 0.1) with t_k the k-th value of
+  numpy.arange(0, 24, 0.1), which is k - 1 for k in {43, 81, 86, 91, 162, 167, ...}: such a
+  contact counts one check early and index k itself stays clear (`filed_checks`).
 
 The map the reference measures is the one drawn from its default start (5, 5) m: a
 `per_trial` dataset's maps are drawn so (`scenarios.datasets`).
@@ -93,17 +99,28 @@ def reference_survivability(
     return SurvivabilityResult(value, times, xs, ys, config)  # type: ignore[arg-type]
 
 
+def filed_checks(steps: int, dt: float) -> np.ndarray:
+    """The index each check's contact is filed under: int(t / dt), t from arange(0, T, dt).
+
+    Float rounding puts some checks one index early (check 43 of 0.1 s: 4.3 / 0.1 =
+    42.99999999999999); the reference's record has exactly those indices.
+    """
+    times = np.arange(0.0, steps * dt, dt)[:steps]
+    return (times / dt).astype(np.int64)
+
+
 def reference_global_survivability(view: MapView, config: ReferenceGlobalConfig = GLOBAL) -> float:
     xs, ys = reference_grid(view, config.spacing)
     xs, ys = xs[:: config.stride], ys[:: config.stride]
-    group = _checks(view, xs, ys, config.steps, config.dt).any(axis=(0, 1))  # (K,)
+    touched = _checks(view, xs, ys, config.steps, config.dt).any(axis=(0, 1))  # (K,)
+    record = np.zeros(config.steps, dtype=bool)
+    np.logical_or.at(record, filed_checks(config.steps, config.dt), touched)
     k = np.arange(config.steps)
-    # first touched check at or after each k (config.steps where none)
-    index = np.where(group, k, config.steps)
+    # first recorded contact at or after each k (config.steps where none: the record's end)
+    index = np.where(record, k, config.steps)
     next_hit = np.minimum.accumulate(index[::-1])[::-1]
     releases = np.array([round(t / config.dt) for t in config.release_times])
-    scores = np.maximum((next_hit[releases] - releases) * config.dt - config.dt, 0.0)
-    return float(scores.mean())
+    return float((next_hit[releases] - releases).mean() * config.dt)
 
 
 def _sparse(view: MapView) -> float:

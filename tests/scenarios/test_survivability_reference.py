@@ -4,7 +4,9 @@ The three fixtures are maps the paper's code generated, with the values that cod
 for them; the other cases are hand-built maps whose contact times follow from the
 documented rules (grid {2, 8, ..., 44} m, one step before the first check, each check
 before the next step, first contact k dt - dt clipped at 0, 11.9 s for a survivor,
-turning at [1 + r, 49 - r] in the same step).
+turning at [1 + r, 49 - r] in the same step); global survivability's from the code's
+global rules (the [::2, ::2] sub-grid, 240 checks, releases every 40 checks scoring the
+checks to the next recorded contact, contacts filed under int(t / 0.1)).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from scenarios.metrics import PROFILES, all_metrics
 from scenarios.metrics.base import MapView
 from scenarios.metrics.reference import (
     DENSE,
+    filed_checks,
     reference_global_survivability,
     reference_grid,
     reference_survivability,
@@ -131,12 +134,44 @@ def test_global_survivability_of_a_hand_built_map() -> None:
 
     Contacts (checks k, after k + 1 steps): x = 14 for k 22-36, x = 2 for k 82-100; it
     turns after 92 steps (1.6 m), then meets x = 14 for k 146-160 and x = 26 for k
-    206-220. Releases at k 0, 40, ..., 200 wait 22, 42, 2, 26, 0, 6 checks: less one
-    step, clipped: 2.1, 4.1, 0.1, 2.5, 0, 0.5 s.
+    206-220. Releases at k 0, 40, ..., 200 wait 22, 42, 2, 26, 0, 6 checks (no step
+    subtracted; the early filing of checks 86, 91 moves nothing here): 98 / 6 checks.
     """
     view = one_obstacle([20.0, 26.0], [-2.0, 0.0], 0.5)
-    expected = (2.1 + 4.1 + 0.1 + 2.5 + 0.0 + 0.5) / 6
-    assert reference_global_survivability(view) == pytest.approx(expected)
+    assert reference_global_survivability(view) == pytest.approx(98 / 6 * 0.1)
+
+
+def test_global_survivability_files_some_checks_one_early() -> None:
+    """int(t / 0.1) over arange(0, 24, 0.1) gives k - 1 for these k (and k elsewhere)."""
+    filed = filed_checks(240, 0.1)
+    early = [k for k in range(240) if filed[k] != k]
+    assert early == [43, 81, 86, 91, 162, 167, 172, 177, 182, 187]
+    assert all(filed[k] == k - 1 for k in early)
+
+
+def test_global_survivability_counts_an_early_filed_contact_early() -> None:
+    """A disc (r 0.5) at (24.2, 26) moving -x at 2 m/s; reach 1.5 m.
+
+    x = 14 is touched at checks 43-57 (after 44 steps: 15.4 m), x = 2 at 103-121 (it
+    turns after 114 steps, 1.6 -> 1.8 m), x = 14 again at 167-181 and x = 26 from 227.
+    Contacts at checks 43 and 167 are filed under 42 and 166, so the releases at 0, 40,
+    ..., 200 wait 42, 2, 23, 0, 6, 27 checks (43, 3, 23, 0, 7, 27 by the checks alone).
+    """
+    view = one_obstacle([24.2, 26.0], [-2.0, 0.0], 0.5)
+    assert reference_global_survivability(view) == pytest.approx(100 / 6 * 0.1)
+
+
+def test_global_survivability_of_an_empty_map_is_the_record_left() -> None:
+    """No contact: each release scores to the record's end, 24, 20, ..., 4 s."""
+    view = one_obstacle([25.0, 29.0], [0.0, 0.0], 0.5)  # 3 m from every row of the sub-grid
+    assert reference_global_survivability(view) == pytest.approx(np.mean([24, 20, 16, 12, 8, 4]))
+
+
+def test_global_survivability_ignores_cells_outside_the_sub_grid() -> None:
+    """A disc sitting on (8, 8), a cell of the full grid but not of the sub-grid."""
+    view = one_obstacle([8.0, 8.0], [0.0, 0.0], 0.5)
+    assert reference_survivability(view).times.reshape(8, 8)[1, 1] == 0.0
+    assert reference_global_survivability(view) == pytest.approx(np.mean([24, 20, 16, 12, 8, 4]))
 
 
 def test_the_reference_profile_swaps_exactly_the_survivability_metrics() -> None:
