@@ -1,9 +1,11 @@
 # Dataset II, type 3 (supplementary section IV.C): 45 maps of obstacles that avoid each other
 # (RVO/ORCA motion); count in {10, 20, 30}, one speed per map in {2, 4, 6} m/s, each obstacle's
 # radius drawn uniformly from [0.5, 1.5] m.
+# The paper's code draws these maps as Dataset II type 2 (`script/validation_size.py`, map_id
+# 0-4 = base.seed 0 + seed index, per trial, clear of that trial's start) and moves them by RVO.
 name: dataset2_rvo
 base:
-  seed: 3000
+  seed: 0
   map: {size: [50.0, 50.0], resolution: 1.0, walls: true}
   obstacles:
     motion: rvo

@@ -1,9 +1,10 @@
 # A slice of Dataset II, type 3 (supplementary section IV.C): the same 45 maps of obstacles that
 # avoid each other (RVO/ORCA motion) as dataset2_rvo.yaml, 6 trials per map instead of 216.
 # `swerve run ... --out DIR2`, then `swerve metrics DIR2 --fit-on DIR1` (DIR1 a Dataset I run).
+# Drawn as dataset2_rvo.yaml: map_id 0-4 (base.seed 0 + seed index), per trial.
 name: dataset2_rvo_small
 base:
-  seed: 3000
+  seed: 0
   map: {size: [50.0, 50.0], resolution: 1.0, walls: true}
   obstacles:
     motion: rvo

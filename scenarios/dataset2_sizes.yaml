@@ -1,8 +1,11 @@
 # Dataset II, type 2 (supplementary section IV.B): 45 maps, obstacle count in {10, 20, 30},
 # one speed per map in {2, 4, 6} m/s, each obstacle's radius drawn uniformly from [0.5, 1.5] m.
+# The paper's code (`script/validation_size.py`) seeds each map by its map_id 0-4 (base.seed 0 +
+# seed index) and, per trial, draws x, y, then the radius in [0.5, 1.5] m per candidate, clear of
+# that trial's start; headings spread as in Dataset I.
 name: dataset2_sizes
 base:
-  seed: 2000
+  seed: 0
   map: {size: [50.0, 50.0], resolution: 1.0, walls: true}
   obstacles:
     motion: constant_velocity

@@ -1,9 +1,12 @@
 # Dataset II, type 1 (supplementary section IV.A): 45 maps, obstacle count in {10, 20, 30},
 # size in {0.5, 1.0, 1.5} m, each obstacle moving at its own speed drawn uniformly from
 # [2, 6] m/s along its own random heading (as the reference code of the paper does).
+# The paper's code (`script/validation_speed.py`) seeds each map by its map_id 0-4 (base.seed 0 +
+# seed index) and, per trial, draws positions and radii as for Dataset I (clear of that trial's
+# start), then each obstacle's speed and heading from the same stream.
 name: dataset2_speeds
 base:
-  seed: 1000
+  seed: 0
   map: {size: [50.0, 50.0], resolution: 1.0, walls: true}
   obstacles:
     motion: constant_velocity

@@ -16,8 +16,11 @@ Two draws implement these rules (`obstacles.random.draw`):
   vehicle start (distance <= clearance), and the draws it took stay consumed. Headings
   follow the accepted index k. So obstacles depend on the start, and with one seed the
   first N obstacles of a larger count are the N-obstacle map. Per-obstacle speeds
-  (`speed_range`) and random headings, which that code does not draw, come afterwards from
-  `np.random.RandomState(seed)`, leaving the positions as the reference draws them.
+  (`speed_range`) and random headings continue the same stream after the last candidate,
+  as the paper's Dataset II script of random speeds (`script/validation_speed.py`) draws
+  them once the map is made: per obstacle in order, its speed low + (high - low) u, then
+  its heading a = 2 pi u, and it moves along +speed (cos a, sin a). So they too depend on
+  the start, and the positions stay as the reference draws them.
 """
 
 from __future__ import annotations
@@ -107,12 +110,31 @@ def _generate_reference(
             continue
         placed.append((x, y, r))
         accepted.append((x, y, r))
-    velocities = _velocities(spec, n, np.random.RandomState(scenario.seed))
+    velocities = _reference_velocities(spec, n, draws)
     return (
         [(x, y) for x, y, _ in accepted],
         [tuple(map(float, v)) for v in velocities],
         [r for _, _, r in accepted],
     )
+
+
+def _reference_velocities(spec: RandomObstacles, n: int, draws: random.Random) -> np.ndarray:
+    """(n, 2): Dataset I's spread headings, or Dataset II's per-obstacle draws after the map."""
+    spread = 2.0 * np.pi * np.arange(n) / n
+    if spec.speed_range is None and spec.heading == "spread":  # draws nothing
+        return -spec.speed * np.column_stack((np.cos(spread), np.sin(spread)))
+    velocities = np.empty((n, 2))
+    for k in range(n):
+        speed = spec.speed
+        if spec.speed_range is not None:
+            low, high = spec.speed_range
+            speed = low + (high - low) * draws.random()
+        if spec.heading == "random":
+            angle = 2.0 * np.pi * draws.random()
+            velocities[k] = speed * math.cos(angle), speed * math.sin(angle)
+        else:
+            velocities[k] = -speed * math.cos(spread[k]), -speed * math.sin(spread[k])
+    return velocities
 
 
 def _generate(

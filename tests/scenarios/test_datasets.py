@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+import random
 from pathlib import Path
 
 import numpy as np
@@ -256,6 +258,73 @@ def test_dataset1_map_seeds_reproduce_the_reference_fixture() -> None:
     )
     expected = [item["position"] for item in fixture["obstacles"]["items"]]
     np.testing.assert_allclose(generate_obstacles(spec.scenario).positions, expected, atol=1e-7)
+
+
+def _reference_draw(seed, start, count, radius_range, speed=None, speed_range=None):
+    """The paper code's draw by hand: (x, y, r) candidates of random.Random(seed) until
+    `count` are kept (> 8 m from the start, not touching an earlier one); then headings
+    spread at `speed`, or per obstacle a speed in `speed_range` and a heading."""
+    draws, kept = random.Random(seed), []
+    while len(kept) < count:
+        x, y, r = draws.uniform(2, 48), draws.uniform(2, 48), draws.uniform(*radius_range)
+        clear = math.hypot(x - start[0], y - start[1]) > 8.0
+        if clear and all(math.hypot(x - a, y - b) > c + r for a, b, c in kept):
+            kept.append((x, y, r))
+    velocities = []
+    for k in range(count):
+        if speed_range is None:
+            a = 2 * math.pi * k / count
+            velocities.append((-speed * math.cos(a), -speed * math.sin(a)))
+        else:
+            v = speed_range[0] + (speed_range[1] - speed_range[0]) * draws.random()
+            a = 2 * math.pi * draws.random()
+            velocities.append((v * math.cos(a), v * math.sin(a)))
+    return np.array([k[:2] for k in kept]), np.array(velocities), np.array([k[2] for k in kept])
+
+
+@pytest.mark.parametrize("name", ["dataset2_speeds", "dataset2_sizes", "dataset2_rvo"])
+def test_dataset2_maps_are_seeded_by_the_reference_map_id(name: str) -> None:
+    """The paper's Dataset II scripts loop map_id over range(5) for each setting."""
+    maps = expand_maps(load_dataset(SCENARIOS / f"{name}.yaml"))
+    assert [m.scenario.seed for m in maps[:11]] == [0, 1, 2, 3, 4] * 2 + [0]
+    assert all(m.draw == "per_trial" and m.scenario.vehicle.start == (5.0, 5.0) for m in maps)
+
+
+@pytest.mark.parametrize("name", ["dataset2_sizes", "dataset2_rvo", "dataset2_rvo_small"])
+def test_a_dataset2_sizes_map_is_the_reference_draw(name: str) -> None:
+    """Map 7: 10 obstacles at 4 m/s, map_id 2; radii drawn in [0.5, 1.5] m."""
+    dataset = load_dataset(SCENARIOS / f"{name}.yaml")
+    spec = expand_maps(dataset)[7]
+    assert dict(spec.setting) == {"obstacles.random.count": 10, "obstacles.random.speed": 4.0}
+    trial = next(t for t in expand_trials(dataset, (spec,)) if t.start != (5.0, 5.0))
+    for scenario, start in (
+        (spec.scenario, (5.0, 5.0)),
+        (trial_scenario(spec, trial), trial.start),
+    ):
+        state = generate_obstacles(scenario)
+        positions, velocities, radii = _reference_draw(2, start, 10, (0.5, 1.5), speed=4.0)
+        np.testing.assert_allclose(state.positions, positions, atol=1e-12)
+        np.testing.assert_allclose(state.velocities, velocities, atol=1e-12)
+        np.testing.assert_allclose(state.radii, radii, atol=1e-12)
+
+
+def test_a_dataset2_speeds_map_is_the_reference_draw() -> None:
+    """Map 23: 20 obstacles of r 1.0 +- 0.2, map_id 3; then per obstacle its speed in
+    [2, 6] m/s and its heading, from the same stream (after that trial's rejections)."""
+    dataset = load_dataset(SCENARIOS / "dataset2_speeds.yaml")
+    spec = expand_maps(dataset)[23]
+    assert dict(spec.setting) == {"obstacles.random.count": 20, "obstacles.random.radius": 1.0}
+    trial = expand_trials(dataset, (spec,))[-1]
+    for scenario, start in (
+        (spec.scenario, (5.0, 5.0)),
+        (trial_scenario(spec, trial), trial.start),
+    ):
+        state = generate_obstacles(scenario)
+        expected = _reference_draw(3, start, 20, (0.8, 1.2), speed_range=(2.0, 6.0))
+        for got, want in zip(
+            (state.positions, state.velocities, state.radii), expected, strict=True
+        ):
+            np.testing.assert_allclose(got, want, atol=1e-12)
 
 
 @pytest.mark.parametrize(
