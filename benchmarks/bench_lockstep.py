@@ -231,9 +231,8 @@ def bench_links(scenario_path: Path) -> None:
     step = np.median(rows["zenoh"][1]) / np.median(rows["mavlink"][1])
     ratio = np.median(rows["zenoh"][2]) / np.median(rows["mavlink"][2])
     print(f"  over Zenoh / over MAVLink, medians in this run: step {step:.2f}, traced transport "
-          f"{ratio:.2f} (over Zenoh the token is stamped when the SITL's loop takes it from "
-          f"the Zenoh thread, so that hand-over counts as SITL work; perception is swerve's "
-          f"JSON keys on both)")  # fmt: skip
+          f"{ratio:.2f} (over Zenoh the token is stamped where the SITL handles it: on the "
+          f"Zenoh thread while the loop waits, else on the loop thread)")  # fmt: skip
 
 
 def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0) -> np.ndarray:

@@ -10,6 +10,13 @@ Step listeners (`add_step_listener`) are called after every world step with a `S
 (simulation time, vehicle state, obstacles, new collisions, the newest scan); `call_soon`
 runs a function on the loop thread between steps (e.g. a reset requested from a Zenoh
 callback).
+
+The loop's state belongs to whoever holds `_loop`: the loop thread, except while it waits on
+its sockets. A message `inject`ed from another thread (the ROS 2 interface's Zenoh callback)
+is handled on that thread when the loop is waiting, and in lockstep the step it unlocks is
+flown there too: the same work in the same order as the loop thread would do it, without
+waking that thread (a thread wake-up costs 30-80 us here, and code right after one runs
+slower). When the loop is busy, the message queues for it as before.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import os
 import queue
 import select
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -80,6 +88,8 @@ class SitlNode:
         """`sockets`: the links' sockets, already bound (by sitl.boot's start-up heartbeat)."""
         config = config or NodeConfig()
         self.config = config
+        self._loop = threading.Lock()  # held while the loop's state is in use (not while polling)
+        self._running = False
         # PX4 SITL flies and publishes EKF2's estimate: so does `swerve sitl` (SWV_EST_EKF2)
         self.sim = Simulation(scenario, mc=McParams(SWV_EST_EKF2=1.0))
         self.sim.warm_up()
@@ -99,7 +109,6 @@ class SitlNode:
         self.stats = NodeStats()
         self._listeners: list[StepListener] = []
         self._calls: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
-        self._running = False
         self._setpoint: Any = None
         self._told_time_at = 0.0
         self._heartbeat_wall = [time.monotonic()] * len(self.links)
@@ -150,7 +159,19 @@ class SitlNode:
 
     def inject(self, msg: Any) -> None:
         """Handle a MAVLink message as if it came in on the API link (thread-safe); its
-        replies go to the API listeners only."""
+        replies go to the API listeners only. While the loop waits on its sockets it is
+        handled at once on the calling thread (and, in lockstep, the step it allows is flown
+        there); otherwise it queues for the loop thread."""
+        if self._running and self._calls.empty() and self._loop.acquire(blocking=False):
+            try:
+                self._take_inbox()
+                self._handle_injected(msg)
+                if self.config.lockstep:
+                    self._step()
+                    self._send_broadcast()
+            finally:
+                self._loop.release()
+            return
         self._inbox.put(msg)
         self._wake()
 
@@ -184,8 +205,10 @@ class SitlNode:
         self._running = False
 
     def close(self) -> None:
-        for link in self.links:
-            link.close()
+        self._running = False  # injected messages queue from here on
+        with self._loop:
+            for link in self.links:
+                link.close()
         for fd in (getattr(self, "_wake_r", -1), getattr(self, "_wake_w", -1)):
             if fd >= 0:
                 os.close(fd)
@@ -194,9 +217,10 @@ class SitlNode:
     # -- the loop -------------------------------------------------------------------------
     def run(self, duration: float | None = None) -> None:
         """Run until `stop()` (or for `duration` wall seconds)."""
-        self._running = True
         if self.config.lockstep:  # tell the autonomy the time it has to answer
-            self._send_lockstep_time()
+            with self._loop:
+                self._send_lockstep_time()
+        self._running = True
         end = None if duration is None else time.monotonic() + duration
         while self._running:
             self.run_once()
@@ -204,11 +228,27 @@ class SitlNode:
                 break
 
     def run_once(self) -> None:
-        self.stats.loops += 1
-        while not self._calls.empty():
-            self._calls.get_nowait()()
+        with self._loop:
+            self.stats.loops += 1
+            while not self._calls.empty():
+                self._calls.get_nowait()()
+            self._take_inbox()
+            self._step()
+            self._send_broadcast()
+            now = time.monotonic()
+            self._heartbeat_floor(now)
+            # Real time wakes every physics step, so a setpoint that just arrived is flown at
+            # once; lockstep waits for its token.
+            sim = self.sim
+            wake = self.clock.wake_at(sim.time_us, sim.time_us + PHYSICS_US, now)
+        self._poll(min(max(wake - now, 0.0), 0.05))
+
+    def _take_inbox(self) -> None:
         while not self._inbox.empty():
             self._handle_injected(self._inbox.get_nowait())
+
+    def _step(self) -> None:
+        """Fly as far as the clock allows now (holding `_loop`)."""
         sim = self.sim
         wall = time.monotonic()
         target = self.clock.allowed_us(sim.time_us, wall)
@@ -224,13 +264,6 @@ class SitlNode:
             # Still waiting for the token: repeat the current time for late joiners and lost
             # datagrams (the same state again, so determinism is untouched).
             self._send_lockstep_time()
-        self._send_broadcast()
-        now = time.monotonic()
-        self._heartbeat_floor(now)
-        # Real time wakes every physics step, so a setpoint that just arrived is flown at
-        # once; lockstep waits for its token.
-        wake = self.clock.wake_at(sim.time_us, sim.time_us + PHYSICS_US, now)
-        self._poll(min(max(wake - now, 0.0), 0.05))
 
     def _next_event_us(self) -> int:
         t = self.sim.time_us + PHYSICS_US
@@ -294,9 +327,12 @@ class SitlNode:
         for i, link in enumerate(self.links):
             msgs = self.autopilot.due(i, force if i == 0 else ())
             if msgs:
-                link.send_many(msgs)
+                # The ROS 2 interface first: it publishes only what is subscribed, where
+                # packing the link's MAVLink would delay it (Zenoh-only clients switch no
+                # MAVLink stream off, so the API link streams at PX4's full rates).
                 if i == 0 and self._api_listeners:
                     self._to_api_listeners(msgs)
+                link.send_many(msgs)
                 if any(m.get_type() == "HEARTBEAT" for m in msgs):
                     self._heartbeat_wall[i] = time.monotonic()
 
@@ -327,10 +363,16 @@ class SitlNode:
                 link.send_many(msgs)
 
     def _poll(self, timeout: float) -> None:
+        """Wait on the sockets (without `_loop`: injected messages are handled meanwhile),
+        then handle what came (holding it)."""
         try:
             ready, _, _ = select.select([*self.links, self._wake_r], [], [], timeout)
         except InterruptedError:
             return
+        with self._loop:
+            self._handle_ready(ready)
+
+    def _handle_ready(self, ready: list[Any]) -> None:
         for link in ready:
             if link == self._wake_r:
                 self._drain_wake()

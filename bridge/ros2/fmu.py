@@ -243,14 +243,15 @@ class AutopilotTopics:
         elif kind == "HEARTBEAT":
             self._heartbeat = msg
             self._put_status()
-            self._pub[topics.TIMESYNC_STATUS.name].put(
-                build(
-                    topics.TIMESYNC_STATUS.type,
-                    timestamp=self.last_us,
-                    source_protocol=TIMESYNC_SOURCE_DDS,
-                    remote_timestamp=self.last_us,
+            if pub[topics.TIMESYNC_STATUS.name].wanted:
+                pub[topics.TIMESYNC_STATUS.name].put(
+                    build(
+                        topics.TIMESYNC_STATUS.type,
+                        timestamp=self.last_us,
+                        source_protocol=TIMESYNC_SOURCE_DDS,
+                        remote_timestamp=self.last_us,
+                    )
                 )
-            )
         elif kind == "EXTENDED_SYS_STATE":
             self._put_land_detected(msg.landed_state == LANDED_ON_GROUND)
         elif kind == "COMMAND_ACK":
@@ -342,6 +343,8 @@ class AutopilotTopics:
         self._armed = armed
         if nav != self._nav_state:
             self._nav_state, self._nav_since = nav, self.last_us
+        if not self._pub[topics.VEHICLE_STATUS.name].wanted and not self._latch:
+            return
         self._latched[topics.VEHICLE_STATUS.name] = self._pub[topics.VEHICLE_STATUS.name].put(
             build(
                 topics.VEHICLE_STATUS.type,
@@ -366,6 +369,8 @@ class AutopilotTopics:
         if changed:
             self._takeoff_time = 0 if landed else max(self.last_us, 1)
             self._put_status()
+        if not self._pub[topics.VEHICLE_LAND_DETECTED.name].wanted:
+            return
         self._pub[topics.VEHICLE_LAND_DETECTED.name].put(
             build(
                 topics.VEHICLE_LAND_DETECTED.type,

@@ -103,3 +103,46 @@ def test_command_int_reposition(harness: Harness) -> None:
     assert ack.command == mavlink.MAV_CMD_DO_REPOSITION and ack.result == 0
     h.run(10.0)
     assert math.dist(h.state.position, (3.0, -2.0, -4.0)) < 0.2
+
+
+def test_lockstep_token_injected_while_waiting_steps_on_the_injecting_thread() -> None:
+    """A lockstep token handed in from another thread (the ROS 2 interface's Zenoh callback)
+    while the loop waits is flown there and then, one period per token and in order; the
+    loop thread, woken or not, never flies a period twice."""
+    import threading
+
+    scenario = parse_scenario({"name": "calm"}, "test")
+    node = SitlNode(scenario, NodeConfig(instance=INSTANCE, gcs_port=GCS_PORT, lockstep=True))
+    stepped: list[tuple[int, int]] = []  # (simulation us, thread id) per world step
+    node.add_step_listener(
+        lambda info: stepped.append((round(info.time * 1e6), threading.get_ident()))
+    )
+    loop = threading.Thread(target=node.run, daemon=True)
+    loop.start()
+    period = node.clock.period_us
+    try:
+        deadline = time.monotonic() + 10.0
+        while not node._running and time.monotonic() < deadline:
+            time.sleep(0.01)
+        here = threading.get_ident()
+        direct = 0
+        for _ in range(20):
+            start = node.sim.time_us
+            time.sleep(0.005)  # let the loop go back to waiting on its sockets
+            node.inject(
+                mavlink.MAVLink_set_position_target_local_ned_message(
+                    start // 1000, 1 + INSTANCE, 1, 1, 0x0DF8, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+                )
+            )
+            deadline = time.monotonic() + 5.0
+            while node.sim.time_us < start + period and time.monotonic() < deadline:
+                time.sleep(0.001)
+            assert node.sim.time_us == start + period
+            direct += stepped[-1][1] == here
+        assert direct >= 10  # the loop was waiting nearly every time
+        times = [t for t, _ in stepped]
+        assert times == sorted(times) and len(set(times)) == len(times)
+    finally:
+        node.stop()
+        loop.join(5.0)
+        node.close()
