@@ -21,7 +21,10 @@ default definitions of DESIGN.md, under the same column names:
   here in seconds (the code's own number is in checks, ten times this). The code files a
   contact at check k under index int(t_k / 0.1) with t_k the k-th value of
   numpy.arange(0, 24, 0.1), which is k - 1 for k in {43, 81, 86, 91, 162, 167, ...}: such a
-  contact counts one check early and index k itself stays clear (`filed_checks`).
+  contact counts one check early and index k itself stays clear (`filed_checks`). A
+  contact is the code's dynamic collision flag, which a MAV with one of its five points
+  (centre, +-R) in a wall or static cell never raises (`static_contact`): on the paper's
+  maps, which have no static blocks, no MAV of the sub-grid is such a one.
 
 The map the reference measures is the one drawn from its default start (5, 5) m: a
 `per_trial` dataset's maps are drawn so (`scenarios.datasets`).
@@ -109,10 +112,28 @@ def filed_checks(steps: int, dt: float) -> np.ndarray:
     return (times / dt).astype(np.int64)
 
 
+def static_contact(view: MapView, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """(X, Y): MAVs with a point of five (centre, +-R along each axis) in an occupied cell.
+
+    The code's collision flag reports such a contact (a wall or static block) before any
+    obstacle, so those MAVs never count as touched by one."""
+    occ, res, radius = view.static.occupancy, view.static.resolution, view.vehicle_radius
+    hit = np.zeros((len(xs), len(ys)), dtype=bool)
+    for dx, dy in ((0.0, 0.0), (-radius, 0.0), (radius, 0.0), (0.0, -radius), (0.0, radius)):
+        i = np.floor((xs + dx) / res).astype(np.int64)[:, None]
+        j = np.floor((ys + dy) / res).astype(np.int64)[None, :]
+        inside = (i >= 0) & (i < occ.shape[0]) & (j >= 0) & (j < occ.shape[1])
+        cell = occ[np.clip(i, 0, occ.shape[0] - 1), np.clip(j, 0, occ.shape[1] - 1)]
+        hit |= ~inside | cell
+    return hit
+
+
 def reference_global_survivability(view: MapView, config: ReferenceGlobalConfig = GLOBAL) -> float:
     xs, ys = reference_grid(view, config.spacing)
     xs, ys = xs[:: config.stride], ys[:: config.stride]
-    touched = _checks(view, xs, ys, config.steps, config.dt).any(axis=(0, 1))  # (K,)
+    hits = _checks(view, xs, ys, config.steps, config.dt)
+    hits &= ~static_contact(view, xs, ys)[:, :, None]
+    touched = hits.any(axis=(0, 1))  # (K,)
     record = np.zeros(config.steps, dtype=bool)
     np.logical_or.at(record, filed_checks(config.steps, config.dt), touched)
     k = np.arange(config.steps)

@@ -27,6 +27,7 @@ from scenarios.metrics.reference import (
     reference_global_survivability,
     reference_grid,
     reference_survivability,
+    static_contact,
 )
 from scenarios.metrics.rollout import reference_rollout, reference_rollout_stepped
 from scenarios.metrics.survivability import survivability
@@ -172,6 +173,19 @@ def test_global_survivability_ignores_cells_outside_the_sub_grid() -> None:
     view = one_obstacle([8.0, 8.0], [0.0, 0.0], 0.5)
     assert reference_survivability(view).times.reshape(8, 8)[1, 1] == 0.0
     assert reference_global_survivability(view) == pytest.approx(np.mean([24, 20, 16, 12, 8, 4]))
+
+
+def test_global_survivability_never_counts_a_mav_in_static_contact() -> None:
+    """The code flags a static contact first: a MAV at (14, 14) inside a block is never
+    touched by the disc sitting on it; the wall band touches none of {2, ..., 38}."""
+    block = {"min": [13.0, 13.0], "max": [15.0, 15.0]}
+    plain = one_obstacle([14.0, 14.0], [0.0, 0.0], 0.5)
+    blocked = one_obstacle([14.0, 14.0], [0.0, 0.0], 0.5, static=[block])
+    assert reference_global_survivability(plain) == 0.0
+    assert reference_global_survivability(blocked) == pytest.approx(np.mean([24, 20, 16, 12, 8, 4]))
+    xs, ys = reference_grid(plain, 6.0)
+    assert not static_contact(plain, xs[::2], ys[::2]).any()
+    assert static_contact(blocked, xs[::2], ys[::2]).sum() == 1
 
 
 def test_the_reference_profile_swaps_exactly_the_survivability_metrics() -> None:
