@@ -325,6 +325,11 @@ def test_a_dataset2_speeds_map_is_the_reference_draw() -> None:
             (state.positions, state.velocities, state.radii), expected, strict=True
         ):
             np.testing.assert_allclose(got, want, atol=1e-12)
+    seed, start = obstacle_origin(spec, trial)  # what the flight's row records
+    assert (seed, start) == (3, trial.start)
+    vehicle = dataclasses.replace(spec.scenario.vehicle, start=start)
+    again = generate_obstacles(dataclasses.replace(spec.scenario, seed=seed, vehicle=vehicle))
+    np.testing.assert_array_equal(again.velocities, state.velocities)
 
 
 @pytest.mark.parametrize(
