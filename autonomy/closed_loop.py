@@ -17,7 +17,7 @@ from typing import Literal
 
 import numpy as np
 
-from autonomy.profile import Profile
+from autonomy.profile import Profile, start_heading
 from autonomy.stack import AvoidanceStack, Command, Estimate, stack_config
 from bridge.scenario import Scenario
 from sitl.control import Setpoint
@@ -115,7 +115,7 @@ def run_closed_loop(
     dt, radius = scenario.run.dt, scenario.vehicle.radius
     start = np.asarray(scenario.vehicle.start, dtype=np.float64)
     goal = np.asarray(scenario.vehicle.goal, dtype=np.float64)
-    yaw0 = math.atan2(goal[1] - start[1], goal[0] - start[0])
+    yaw0 = start_heading(stack.config.profile, start, goal)
     model = scenario.vehicle.model if vehicle is None else vehicle
     body = _Body(scenario, "px4" if model == "physics" else model, start, yaw0)
     rows: list[tuple[float, float, float, float]] = []  # t, x, y, yaw

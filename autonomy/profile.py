@@ -15,8 +15,11 @@ in-process loop (`swerve sitl` checks contacts at 50 Hz).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Literal
+
+import numpy as np
 
 from bridge.errors import SwerveError
 
@@ -50,6 +53,13 @@ class Profile:
     # Rays: exact ray casting, or marched in 0.9 m steps as the reference code does (small
     # discs between two samples go unseen). `swerve sitl` follows autonomy.profile.
     rays: Literal["exact", "sampled"] = "exact"
+    # Gaze planners: swerve's, or the reference code's rules (`yaw_planner.py`, restated in
+    # autonomy/gaze/reference.py): FullRange holds its yaw, LookAhead turns only when moving,
+    # LookGoal looks along the plan, Oxford and Owl as that code computes them.
+    gaze_rules: Rules = "swerve"
+    # The heading at the start of an in-process flight: toward the goal, or the reference's
+    # fixed start heading (pygame -90 degrees: the map's +y axis) whatever the goal.
+    start_yaw: Literal["to_goal", "plus_y"] = "to_goal"
 
     def with_changes(self, **changes: object) -> Profile:
         """This profile with some differences switched (named `name+key=value,...`)."""
@@ -71,6 +81,8 @@ REFERENCE = Profile(
     global_rules="reference",
     sense="after_obstacles_move",
     rays="sampled",
+    gaze_rules="reference",
+    start_yaw="plus_y",
 )
 PROFILES = {p.name: p for p in (SWERVE, REFERENCE)}
 NAMES = tuple(PROFILES)
@@ -101,6 +113,18 @@ def planner_options(profile: Profile, planner: str) -> dict[str, object]:
 
         return {"config": GlobalPrimitivesConfig(rules=profile.global_rules, escape=None)}
     return {}
+
+
+def gaze_options(profile: Profile) -> dict[str, object]:
+    """Keyword options for `make_gaze(name, ...)` that carry the profile's gaze rules."""
+    return {"rules": profile.gaze_rules} if profile.gaze_rules != "swerve" else {}
+
+
+def start_heading(profile: Profile, start: np.ndarray, goal: np.ndarray) -> float:
+    """The in-process flight's initial yaw (rad from +x toward +y)."""
+    if profile.start_yaw == "plus_y":
+        return math.pi / 2
+    return math.atan2(goal[1] - start[1], goal[0] - start[0])
 
 
 def sensor_rays(profile: Profile, rays: int, fov_deg: float) -> int:

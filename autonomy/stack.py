@@ -23,7 +23,7 @@ from autonomy.planners.base import (
     Trajectory,
     make_planner,
 )
-from autonomy.profile import SWERVE, Profile, planner_options, profile_named
+from autonomy.profile import SWERVE, Profile, gaze_options, planner_options, profile_named
 from bridge.scenario import Scenario
 from bridge.schemas.perception import Detection, Detections, Scan
 
@@ -127,7 +127,9 @@ class AvoidanceStack:
         self.planner = planner or make_planner(
             config.planner, config.limits, **planner_options(config.profile, config.planner)
         )
-        self.gaze = gaze or make_gaze(config.gaze, config.gaze_limits)
+        self.gaze = gaze or make_gaze(
+            config.gaze, config.gaze_limits, **gaze_options(config.profile)
+        )
         self.goal = np.asarray(config.goal, dtype=np.float64)
         self._last: Trajectory | None = None
 

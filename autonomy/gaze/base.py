@@ -14,6 +14,7 @@ import pkgutil
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -21,6 +22,8 @@ from autonomy.mapping.grid import OccupancyGrid
 from autonomy.mapping.tracker import Tracks
 from autonomy.planners.base import Trajectory
 from bridge.errors import SwerveError
+
+Rules = Literal["swerve", "reference"]
 
 
 @dataclass(frozen=True)
@@ -67,17 +70,27 @@ class GazePlanner(ABC):
     name: str = ""
     sensor_fov_deg: float | None = None  # None: the sensor's own field of view
 
-    def __init__(self, limits: GazeLimits) -> None:
+    def __init__(self, limits: GazeLimits, rules: Rules = "swerve") -> None:
         self.limits = limits
+        self.rules = rules
+        # The `reference` profile's rule (autonomy/gaze/reference.py) replaces `_yaw_rate`.
+        self._reference = None
+        if rules == "reference":
+            from autonomy.gaze.reference import reference_rule
 
-    def reset(self) -> None:  # noqa: B027 - most gaze planners are stateless
+            self._reference = reference_rule(self.name, limits)
+
+    def reset(self) -> None:
         """Forget any state between flights."""
+        if self._reference is not None:
+            self._reference.reset()
 
     @abstractmethod
     def _yaw_rate(self, req: GazeRequest) -> float: ...
 
     def yaw_rate(self, req: GazeRequest) -> float:
-        rate = self._yaw_rate(req)
+        rule = self._reference
+        rate = rule.yaw_rate(req) if rule is not None else self._yaw_rate(req)
         m = self.limits.max_yaw_rate
         return float(np.clip(rate, -m, m))
 
@@ -117,7 +130,7 @@ def register(name: str) -> Callable[[type[GazePlanner]], type[GazePlanner]]:
 def available() -> list[str]:
     import autonomy.gaze as package
 
-    shared = {"base", "views"}
+    shared = {"base", "views", "reference"}
     return sorted(m.name for m in pkgutil.iter_modules(package.__path__) if m.name not in shared)
 
 

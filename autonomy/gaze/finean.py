@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autonomy.gaze.base import GazeLimits, GazePlanner, GazeRequest, register
+from autonomy.gaze.base import GazeLimits, GazePlanner, GazeRequest, Rules, register
 from autonomy.gaze.views import local_cells, staleness
 
 
@@ -54,8 +54,10 @@ def rewards(v: np.ndarray, t: np.ndarray, cfg: FineanConfig) -> np.ndarray:
 
 @register("finean")
 class Finean(GazePlanner):
-    def __init__(self, limits: GazeLimits, config: FineanConfig | None = None):
-        super().__init__(limits)
+    def __init__(
+        self, limits: GazeLimits, config: FineanConfig | None = None, rules: Rules = "swerve"
+    ):
+        super().__init__(limits, rules)
         self.config = config or FineanConfig()
 
     def _yaw_rate(self, req: GazeRequest) -> float:

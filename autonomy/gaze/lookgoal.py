@@ -10,14 +10,19 @@ from typing import Literal
 
 import numpy as np
 
-from autonomy.gaze.base import GazeLimits, GazePlanner, GazeRequest, heading, register
+from autonomy.gaze.base import GazeLimits, GazePlanner, GazeRequest, Rules, heading, register
 from autonomy.mapping.grid import UNEXPLORED
 
 
 @register("lookgoal")
 class LookGoal(GazePlanner):
-    def __init__(self, limits: GazeLimits, mode: Literal["goal", "first_unexplored"] = "goal"):
-        super().__init__(limits)
+    def __init__(
+        self,
+        limits: GazeLimits,
+        mode: Literal["goal", "first_unexplored"] = "goal",
+        rules: Rules = "swerve",
+    ):
+        super().__init__(limits, rules)
         self.mode = mode
 
     def _yaw_rate(self, req: GazeRequest) -> float:

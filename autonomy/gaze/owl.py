@@ -16,6 +16,7 @@ from autonomy.gaze.base import (
     GazeLimits,
     GazePlanner,
     GazeRequest,
+    Rules,
     angle_between,
     heading,
     register,
@@ -49,12 +50,15 @@ def threat_direction(req: GazeRequest, horizon: float) -> float | None:
 
 @register("owl")
 class Owl(GazePlanner):
-    def __init__(self, limits: GazeLimits, config: OwlConfig | None = None):
-        super().__init__(limits)
+    def __init__(
+        self, limits: GazeLimits, config: OwlConfig | None = None, rules: Rules = "swerve"
+    ):
+        super().__init__(limits, rules)
         self.config = config or OwlConfig()
         self.reset()
 
     def reset(self) -> None:
+        super().reset()
         self._goal_yaw: float | None = None
         self._next_replan = -np.inf
 

@@ -49,7 +49,35 @@ def test_reference_switches_only_what_it_names(planner: str) -> None:
     }[planner]
     assert _diff(base.planner.config, ref.planner.config) == expected
     assert type(base.gaze) is type(ref.gaze)
+    assert (base.gaze.rules, ref.gaze.rules) == ("swerve", "reference")
     assert _diff(base.config.gaze_limits, ref.config.gaze_limits) == set()
+
+
+@pytest.mark.parametrize("gaze", ["fullrange", "lookahead", "lookgoal", "owl", "finean"])
+def test_gaze_rules_switch_the_gaze_planner_alone(gaze: str) -> None:
+    scenario = _scenario()
+    ref = AvoidanceStack(stack_config(scenario, "global_primitives", gaze, REFERENCE))
+    alone = REFERENCE.with_changes(gaze_rules="swerve")
+    mixed = AvoidanceStack(stack_config(scenario, "global_primitives", gaze, alone))
+    assert (ref.gaze.rules, mixed.gaze.rules) == ("reference", "swerve")
+    assert _diff(ref.planner.config, mixed.planner.config) == set()
+    assert _diff(REFERENCE, alone) == {"name", "gaze_rules"}
+    assert mixed.gaze._reference is None and ref.gaze._reference is not None
+
+
+def test_start_yaw_follows_the_profile_in_the_in_process_loop() -> None:
+    scenario = _scenario()  # start (4, 4), goal (46, 46): toward the goal is 45 degrees
+    swerve = run_closed_loop(scenario, "local_primitives", "lookahead", vehicle="kinematic")
+    plus_y = run_closed_loop(
+        scenario,
+        "local_primitives",
+        "lookahead",
+        vehicle="kinematic",
+        profile=SWERVE.with_changes(start_yaw="plus_y"),
+    )
+    assert swerve.yaw[0] == pytest.approx(np.pi / 4)
+    assert plus_y.yaw[0] == pytest.approx(np.pi / 2)
+    assert REFERENCE.start_yaw == "plus_y" and SWERVE.start_yaw == "to_goal"
 
 
 def test_the_scenario_key_picks_the_profile_and_swerve_is_the_default() -> None:
