@@ -2,9 +2,20 @@
 
 # Setpoint array (local NED, NaN = not set): position, velocity, acceleration, yaw, yaw rate,
 # 1.0 if position-/velocity-only parts are smoothed (auto modes) or 0.0 if flown as given
-# (offboard), and the age of the setpoint (s since its value last changed; set by the kernel).
-SP_POS, SP_VEL, SP_ACC, SP_YAW, SP_YAWRATE, SP_SMOOTH, SP_AGE = 0, 3, 6, 9, 10, 11, 12
-SP_SIZE = 13
+# (offboard), 1.0 during PX4's takeoff ramp (TakeoffState::rampup: from zero thrust, the
+# integrator running on the ground), and the age of the setpoint (s since its value last
+# changed; set by the kernel).
+SP_POS, SP_VEL, SP_ACC, SP_YAW, SP_YAWRATE, SP_SMOOTH, SP_TAKEOFF, SP_AGE = (
+    0,
+    3,
+    6,
+    9,
+    10,
+    11,
+    12,
+    13,
+)
+SP_SIZE = 14
 
 # Controller memory: integrators, smoothed setpoints and the last outputs (for telemetry).
 C_VEL_INT = 0  # 3, velocity integrator (m/s^2)

@@ -31,6 +31,7 @@ from sitl._ctrl_layout import (
     SP_ACC,
     SP_POS,
     SP_SMOOTH,
+    SP_TAKEOFF,
     SP_VEL,
 )
 from sitl._jit import kernel
@@ -104,6 +105,8 @@ def _vertical_velocity(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndar
         vz = sp[SP_VEL + 2] if has_vel else 0.0
         if has_pos:
             vz += mc[P.MPC_Z_P] * (sp[SP_POS + 2] - x[POS + 2])
+        if sp[SP_TAKEOFF] > 0.5:  # the ramp's negative climb limit wins over the descent
+            down = max(down, vz)  # limit, as in PX4's constrain(v, -speed_up, speed_down)
         return min(max(vz, -up), down), az
     if has_pos:
         jerk = math.inf
@@ -132,7 +135,9 @@ def _limit_tilt(bx: float, by: float, bz: float, max_angle: float):
 
 
 @kernel
-def _acceleration_to_thrust(acc: np.ndarray, mc: np.ndarray, thr: np.ndarray) -> None:
+def _acceleration_to_thrust(
+    acc: np.ndarray, mc: np.ndarray, thr: np.ndarray, thr_min: float
+) -> None:
     """PositionControl::_accelerationControl: acceleration -> normalised NED thrust vector."""
     hover = mc[P.MPC_THR_HOVER]
     bx, by, bz = -acc[0], -acc[1], GRAVITY - acc[2]
@@ -141,7 +146,7 @@ def _acceleration_to_thrust(acc: np.ndarray, mc: np.ndarray, thr: np.ndarray) ->
         bx, by, bz, n = 0.0, 0.0, 1.0, 1.0
     bx, by, bz = _limit_tilt(bx / n, by / n, bz / n, math.radians(mc[P.MPC_TILTMAX_AIR]))
     thrust_ned_z = acc[2] * (hover / GRAVITY) - hover
-    collective = min(thrust_ned_z / bz, -mc[P.MPC_THR_MIN])
+    collective = min(thrust_ned_z / bz, -thr_min)
     thr[0], thr[1], thr[2] = bx * collective, by * collective, bz * collective
 
 
@@ -178,11 +183,11 @@ def position_control(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarra
             acc[i] += kp * err[i] + c[C_VEL_INT + i] - kd * (x[ACC + i] - ff)
             acc[i] += mc[P.SWV_DRAG_FF] * vel_sp[i]
     thr = c[C_THR_SP : C_THR_SP + 3]
-    _acceleration_to_thrust(acc, mc, thr)
+    ramp = sp[SP_TAKEOFF] > 0.5  # PX4 ramps a takeoff from zero thrust, not MPC_THR_MIN
+    thr_min = 0.0 if ramp else mc[P.MPC_THR_MIN]
+    _acceleration_to_thrust(acc, mc, thr, thr_min)
     # vertical anti-windup: stop integrating into a saturated thrust
-    if (thr[2] >= -mc[P.MPC_THR_MIN] and err[2] >= 0.0) or (
-        thr[2] <= -mc[P.MPC_THR_MAX] and err[2] <= 0.0
-    ):
+    if (thr[2] >= -thr_min and err[2] >= 0.0) or (thr[2] <= -mc[P.MPC_THR_MAX] and err[2] <= 0.0):
         err[2] = 0.0
     _saturate_thrust(thr, mc)
     # horizontal tracking anti-windup (Rundqwist): unwind by what the saturation took away
@@ -194,7 +199,7 @@ def position_control(x: np.ndarray, c: np.ndarray, sp: np.ndarray, mc: np.ndarra
     arw = 2.0 / max(mc[P.MPC_XY_VEL_P_ACC], 1e-3)
     err[0] -= arw * (acc[0] - lim_x)
     err[1] -= arw * (acc[1] - lim_y)
-    if x[GROUNDED] < 0.5:
+    if x[GROUNDED] < 0.5 or ramp:  # PX4 resets it on the ground only before the ramp
         for i in range(3):
             if math.isfinite(vel_sp[i]):
                 ki = mc[P.MPC_Z_VEL_I_ACC] if i == 2 else mc[P.MPC_XY_VEL_I_ACC]

@@ -24,6 +24,7 @@ from sitl._ctrl_layout import (
     SP_ACC,
     SP_AGE,
     SP_POS,
+    SP_TAKEOFF,
     SP_VEL,
     SP_YAW,
     SP_YAWRATE,
@@ -69,6 +70,8 @@ class Setpoint:
     their goto (MPC_XY_CRUISE, MPC_ACC_HOR, ...); False flies it as PX4 flies an offboard
     trajectory_setpoint, straight into the position/velocity PID. Yaw NaN: no heading
     control (PX4 takes the current heading as the yaw setpoint), only the yaw rate.
+    `takeoff`: PX4's takeoff ramp (mc_pos_control's TakeoffState::rampup): the controller
+    runs on the ground too, from zero thrust (no MPC_THR_MIN), and its integrator winds there.
     """
 
     position: Vec3 = NAN3
@@ -77,6 +80,7 @@ class Setpoint:
     yaw: float = math.nan
     yaw_rate: float = math.nan
     smooth: bool = True
+    takeoff: bool = False
 
     def __post_init__(self) -> None:
         for name in ("position", "velocity", "acceleration"):
@@ -84,6 +88,7 @@ class Setpoint:
         object.__setattr__(self, "yaw", float(self.yaw))
         object.__setattr__(self, "yaw_rate", float(self.yaw_rate))
         object.__setattr__(self, "smooth", bool(self.smooth))
+        object.__setattr__(self, "takeoff", bool(self.takeoff))
         values = (*self.position, *self.velocity, *self.acceleration, self.yaw, self.yaw_rate)
         if any(math.isinf(v) for v in values):
             raise ValueError(f"setpoint components must be finite or NaN, got {values!r}")
@@ -145,6 +150,7 @@ class Setpoint:
                 self.yaw,
                 self.yaw_rate,
                 1.0 if self.smooth else 0.0,
+                1.0 if self.takeoff else 0.0,
                 0.0,
             ),
             dtype=np.float64,
@@ -239,7 +245,7 @@ def controller_step(
     `xe` is scratch space of the state's size.
     """
     eff = extrapolate(sp, mc)
-    if x[GROUNDED] > 0.5 and not wants_takeoff(x, eff):
+    if x[GROUNDED] > 0.5 and not (eff[SP_TAKEOFF] > 0.5 or wants_takeoff(x, eff)):
         ground_idle(x, c, mc)
     else:
         position_control(flown_state(x, e, mc, xe), c, eff, mc, dt)

@@ -325,10 +325,10 @@ def compare(swerve: Mapping[str, Figures], px4: Mapping[str, list[Figures]]) -> 
     return rows
 
 
-def table(rows: list[Row]) -> str:
-    """The side-by-side table, Markdown."""
+def table(rows: list[Row], px4: str = "PX4 SIH (3 runs)") -> str:
+    """The side-by-side table, Markdown (`px4`: the heading of PX4's column)."""
     lines = [
-        "| test | figure | PX4 SIH (3 runs) | band | swerve | |",
+        f"| test | figure | {px4} | band | swerve | |",
         "|---|---|---|---|---|---|",
     ]
     for r in rows:

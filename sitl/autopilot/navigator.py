@@ -25,6 +25,7 @@ NAN = math.nan
 ALT_ACCEPT = 0.3  # m, vertical acceptance for takeoff and RTL legs (PX4: NAV_MC_ALT_RAD)
 TAKEOFF_HOLD_BAND = 0.05  # m below the takeoff altitude where the position hold takes over
 MPC_JERK_AUTO = 4.0  # m/s^3, PX4's default jerk of the auto trajectories
+TRAJ_V_GROUND = 0.7  # m/s down: FlightTaskAuto::reActivate's trajectory velocity on the ground
 
 
 @dataclass(frozen=True)
@@ -53,57 +54,68 @@ def _hold(p: Vec3, yaw: float) -> Setpoint:
 class Takeoff:
     """PX4's auto takeoff from the ground to `altitude` above home, then done.
 
-    As mc_pos_control's TakeoffHandling and FlightTaskAuto do it: once spooled up
-    (COM_SPOOLUP_TIME), the upward velocity limit ramps over MPC_TKO_RAMP_T from
-    -g / MPC_Z_VEL_P_ACC (no thrust) to MPC_TKO_SPEED, and the climb itself accelerates at
-    MPC_TKO_SPEED / MPC_TKO_RAMP_T (jerk MPC_JERK_AUTO) up to MPC_TKO_SPEED, braking at the
-    same rate to stop at the takeoff altitude, held back by the ramp until it passes; then the
-    position is held.
+    As mc_pos_control's TakeoffHandling and FlightTaskAuto do it. Once spooled up
+    (COM_SPOOLUP_TIME) the takeoff ramp (TakeoffState::rampup, MPC_TKO_RAMP_T) starts: the
+    upward velocity limit ramps from -g / MPC_Z_VEL_P_ACC (a descent that asks for zero
+    thrust) to MPC_Z_VEL_MAX_UP, while the trajectory starts where FlightTaskAuto's
+    reActivate left it on the ground (TRAJ_V_GROUND down) and accelerates up at
+    MPC_TKO_SPEED / MPC_TKO_RAMP_T (jerk MPC_JERK_AUTO) to MPC_TKO_SPEED, braking at the
+    same rate to stop at the takeoff altitude. The controller flies the lower of the two from
+    zero thrust, its integrator winding while the setpoint still points down: the vehicle
+    leaves the ground once the climb has unwound it. After the ramp the trajectory is flown
+    with its acceleration as feed-forward; at the takeoff altitude the position is held.
     """
 
     def __init__(self, start: Vec3, yaw: float, altitude: float) -> None:
         self.start, self.yaw = start, yaw
         self.target_z = -altitude
         self._ramp_t = 0.0  # s since the ramp began
-        self._v = self._a = 0.0  # the climb profile's speed (up) and acceleration
+        self._v, self._a = -TRAJ_V_GROUND, 0.0  # the trajectory's speed and acceleration (up)
 
     @property
     def target(self) -> Vec3:
         return (self.start[0], self.start[1], self.target_z)
 
-    def _climb_speed(self, i: NavInput, dt: float, remaining: float) -> float:
+    def _trajectory(self, i: NavInput, dt: float, remaining: float) -> None:
+        """Advance the climb trajectory one step (jerk-limited, braking to the target)."""
         p = i.params
         accel = p.MPC_TKO_SPEED / p.MPC_TKO_RAMP_T
-        v_init = -GRAVITY / max(i.mc.MPC_Z_VEL_P_ACC, 0.01)
-        self._ramp_t += dt
-        ramp = min(1.0, self._ramp_t / p.MPC_TKO_RAMP_T)
-        limit = v_init + ramp * (p.MPC_TKO_SPEED - v_init)
-        brake = math.sqrt(2.0 * accel * max(remaining, 0.0))
-        want = min(p.MPC_TKO_SPEED, brake)
+        want = min(p.MPC_TKO_SPEED, math.sqrt(2.0 * accel * max(remaining, 0.0)))
         a_want = accel if want > self._v else -accel
         step = MPC_JERK_AUTO * dt
         self._a += min(max(a_want - self._a, -step), step)
-        self._v = min(max(self._v + self._a * dt, 0.0), want if self._a < 0 else p.MPC_TKO_SPEED)
-        if self._v > limit:  # the profile waits for the ramp: the climb starts from rest
-            self._v, self._a = max(limit, 0.0), min(self._a, 0.0)
-        return self._v
+        v = self._v + self._a * dt
+        if self._a < 0.0:  # braking: along the stopping curve, never back down
+            v = max(min(v, want), min(self._v, 0.0))
+        self._v = min(v, p.MPC_TKO_SPEED)
+
+    def _ramp_limit(self, i: NavInput) -> float:
+        """TakeoffHandling::updateRamp: the upward velocity limit (m/s, negative = down)."""
+        v_init = -GRAVITY / max(i.mc.MPC_Z_VEL_P_ACC, 0.01)
+        ramp = min(1.0, self._ramp_t / i.params.MPC_TKO_RAMP_T)
+        return v_init + ramp * (i.mc.MPC_Z_VEL_MAX_UP - v_init)
 
     def step(self, i: NavInput, dt: float) -> NavOutput:
         if not i.can_climb:
             return NavOutput(None)
         remaining = i.position[2] - self.target_z
-        if remaining > TAKEOFF_HOLD_BAND:
-            speed = self._climb_speed(i, dt, remaining)
-            if i.landed and speed <= 0.0:  # the ramp has not reached a climb yet
-                return NavOutput(None)
-            sp = Setpoint(
-                position=(self.start[0], self.start[1], NAN),
-                velocity=(NAN, NAN, -speed),
-                yaw=self.yaw,
-            )
-            return NavOutput(sp)
-        done = abs(remaining) < ALT_ACCEPT
-        return NavOutput(_hold(self.target, self.yaw), done)
+        if remaining <= TAKEOFF_HOLD_BAND:
+            done = abs(remaining) < ALT_ACCEPT
+            return NavOutput(_hold(self.target, self.yaw), done)
+        self._trajectory(i, dt, remaining)
+        ramping = self._ramp_t < i.params.MPC_TKO_RAMP_T
+        self._ramp_t += dt
+        up = min(self._v, self._ramp_limit(i)) if ramping else self._v
+        # PX4 drops the acceleration feed-forward during the ramp
+        acc = 0.0 if ramping or up < self._v else -self._a
+        sp = Setpoint(
+            position=(self.start[0], self.start[1], NAN),
+            velocity=(NAN, NAN, -up),
+            acceleration=(NAN, NAN, acc),
+            yaw=self.yaw,
+            takeoff=ramping,
+        )
+        return NavOutput(sp)
 
 
 class Loiter:

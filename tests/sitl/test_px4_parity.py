@@ -12,7 +12,7 @@ from functools import cache
 
 import pytest
 
-from sitl import parity
+from sitl import parity, parity_takeoff
 from sitl.parity import (
     CLIENT_FIGURES,
     REFERENCE_DIR,
@@ -59,6 +59,23 @@ def test_reference_figures_reproduce_the_recorded_metrics() -> None:
 def test_band_is_the_spread_plus_fifteen_percent() -> None:
     assert band("t50_s", [1.0, 2.0]) == pytest.approx((0.85, 2.3))
     assert band("overshoot_pct", [0.0, 0.0]) == pytest.approx((-1.0, 1.0))  # absolute floor
+
+
+@cache
+def _takeoff_rows() -> dict[tuple[str, str], parity.Row]:
+    return {(r.test, r.figure): r for r in parity_takeoff.rows(parity_takeoff.fly())}
+
+
+TAKEOFF_ROWS = [(t, f) for t, runs in parity_takeoff.PX4.items() for f in runs[0]]
+
+
+@pytest.mark.parametrize(("test", "figure"), TAKEOFF_ROWS)
+def test_takeoff_and_landing_figure_is_inside_px4s_band(test: str, figure: str) -> None:
+    """NAV_TAKEOFF / NAV_LAND through the autopilot: PX4's takeoff ramp and land speeds."""
+    row = _takeoff_rows()[(test, figure)]
+    assert row.ok, (
+        f"{test} {figure}: swerve {row.swerve:.3g}, PX4 band {row.low:.3g}..{row.high:.3g}"
+    )
 
 
 @pytest.mark.parametrize(("test", "figure"), ROWS)

@@ -185,6 +185,39 @@ def test_armed_on_the_ground_idles_until_a_takeoff_setpoint() -> None:
     assert not v.state.on_ground and v.state.position[2] == pytest.approx(-2.0, abs=0.1)
 
 
+def _ramp(vz: float) -> Setpoint:
+    """A setpoint of PX4's takeoff ramp: vertical velocity, no feed-forward."""
+    return Setpoint(
+        position=(0.0, 0.0, NAN),
+        velocity=(NAN, NAN, vz),
+        acceleration=(NAN, NAN, 0.0),
+        takeoff=True,
+    )
+
+
+def _lift_off_time(v: Vehicle, sp: Setpoint, limit: float = 10.0) -> float:
+    start = v.time
+    while v.state.on_ground and v.time - start < limit:
+        v.step(sp, 0.02)
+    return v.time - start
+
+
+def test_takeoff_ramp_runs_from_zero_thrust_and_winds_the_integrator_on_the_ground() -> None:
+    # PX4's ramp starts at vz = g / MPC_Z_VEL_P_ACC down: zero thrust, below MPC_THR_MIN
+    v = Vehicle()
+    v.arm()
+    fly(v, _ramp(GRAVITY / McParams().MPC_Z_VEL_P_ACC), 0.5)
+    assert v.state.on_ground and v.state.thrust < 0.5 * McParams().MPC_THR_MIN
+    # a setpoint that pointed down on the ground wound the integrator: lift-off comes later
+    fresh, wound = Vehicle(), Vehicle()
+    fresh.arm()
+    wound.arm()
+    fly(wound, _ramp(1.0), 2.0)  # MPC_Z_VEL_I_ACC 2: 4 m/s^2 of integrator, pointing down
+    assert wound.state.on_ground
+    climb = _ramp(-0.3)
+    assert _lift_off_time(wound, climb) > _lift_off_time(fresh, climb) + 2.0
+
+
 def test_landing_descends_to_the_ground_and_stays() -> None:
     v = hovering(z=-1.5)
     states = fly(v, Setpoint(velocity=(0.0, 0.0, 0.7)), 4.0, 0.1)
