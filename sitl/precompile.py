@@ -14,13 +14,19 @@ import time
 def precompile() -> float:
     """Compile (or load) every cached kernel; the seconds it took."""
     start = time.perf_counter()
+    import dataclasses
+
+    from autonomy.profile import NAMES
     from autonomy.stack import AvoidanceStack, stack_config
     from bridge.scenario import default_scenario
     from sitl.simulation import Simulation
 
-    scenario = default_scenario()
-    Simulation(scenario).warm_up()
-    AvoidanceStack(stack_config(scenario, None, None)).warm_up()
+    default = default_scenario()
+    for profile in NAMES:  # each profile has kernels of its own (sampled rays, its planner)
+        autonomy = dataclasses.replace(default.autonomy, profile=profile)
+        scenario = dataclasses.replace(default, autonomy=autonomy)
+        Simulation(scenario).warm_up()
+        AvoidanceStack(stack_config(scenario, None, None)).warm_up()
     return time.perf_counter() - start
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from bridge.scenario import SensorConfig
@@ -128,35 +129,66 @@ def march_rays(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`cast_rays` by the reference code's sampling: the range of the first sample (every
     `step` m along the major axis) inside a disc or an occupied static cell."""
-    n_rays = len(d)
     spacing = step / np.maximum(np.abs(d).max(axis=1), 1e-12)  # (R,)
-    k = np.arange(1, int(np.ceil(max_range / step)) + 2)
-    dist = spacing[:, None] * k[None, :]  # (R, K)
-    valid = dist < max_range
-    pts = origin + dist[..., None] * d[:, None, :]  # (R, K, 2)
-    static = world.static
-    cells = np.floor(pts / static.resolution).astype(np.int64)
-    shape = static.occupancy.shape
-    inside_map = (cells >= 0).all(axis=2) & (cells[..., 0] < shape[0]) & (cells[..., 1] < shape[1])
-    occupied = np.ones(valid.shape, dtype=bool)
-    occupied[inside_map] = static.occupancy[cells[inside_map][:, 0], cells[inside_map][:, 1]]
-    owner_k = np.full(valid.shape, -1)
-    state = world.obstacles
-    if len(state.radii):
-        gap2 = ((pts[:, :, None, :] - state.positions[None, None]) ** 2).sum(axis=3)
-        inside = gap2 <= state.radii**2  # (R, K, N)
-        hit = inside.any(axis=2)
-        owner_k = np.where(hit, inside.argmax(axis=2), -1)
-    dynamic = (owner_k >= 0) & valid
-    stop = dynamic | (occupied & valid)
-    any_stop = stop.any(axis=1)
-    first = stop.argmax(axis=1)
-    rows = np.arange(n_rays)
-    ranges = np.where(any_stop, dist[rows, first], max_range)
-    is_dyn = any_stop & dynamic[rows, first]
-    kinds = np.where(is_dyn, KIND_DYNAMIC, np.where(any_stop, KIND_STATIC, KIND_NONE))
-    owner = np.where(is_dyn, owner_k[rows, first], -1)
-    return ranges, kinds.astype(np.int8), owner
+    static, state = world.static, world.obstacles
+    return _march(
+        np.array(origin, dtype=np.float64),
+        np.ascontiguousarray(d, dtype=np.float64),
+        spacing,
+        int(np.ceil(max_range / step)) + 2,
+        float(max_range),
+        static.occupancy,
+        float(static.resolution),
+        state.positions,
+        state.radii,
+    )
+
+
+@numba.njit(cache=True)
+def _march(
+    origin: np.ndarray,
+    d: np.ndarray,
+    spacing: np.ndarray,
+    k_end: int,
+    max_range: float,
+    occupancy: np.ndarray,
+    resolution: float,
+    positions: np.ndarray,
+    radii: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each ray's samples k * spacing (k = 1 .. k_end - 1, while short of `max_range`) in
+    order, stopping at the first inside a disc (the lowest-numbered one it is in) or an
+    occupied cell (off the map counts as occupied). One compiled pass instead of (R, K, N)
+    arrays; the same operations on each sample, so the same bits."""
+    n_rays, n_obs = d.shape[0], radii.shape[0]
+    ni, nj = occupancy.shape
+    ranges = np.full(n_rays, max_range)
+    kinds = np.zeros(n_rays, dtype=np.int8)
+    owner = np.full(n_rays, -1, dtype=np.int64)
+    r2 = radii * radii
+    for r in range(n_rays):
+        for k in range(1, k_end):
+            dist = spacing[r] * k
+            if not dist < max_range:
+                break  # the samples only get further
+            px = origin[0] + dist * d[r, 0]
+            py = origin[1] + dist * d[r, 1]
+            hit = -1
+            for n in range(n_obs):
+                gx = px - positions[n, 0]
+                gy = py - positions[n, 1]
+                if gx * gx + gy * gy <= r2[n]:
+                    hit = n
+                    break
+            if hit >= 0:
+                ranges[r], kinds[r], owner[r] = dist, KIND_DYNAMIC, hit
+                break
+            i = np.int64(np.floor(px / resolution))
+            j = np.int64(np.floor(py / resolution))
+            if not (0 <= i < ni and 0 <= j < nj) or occupancy[i, j]:
+                ranges[r], kinds[r] = dist, KIND_STATIC
+                break
+    return ranges, kinds, owner
 
 
 def _static_ranges(world: World, origin: np.ndarray, d: np.ndarray) -> np.ndarray:

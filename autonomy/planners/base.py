@@ -191,7 +191,7 @@ def available() -> list[str]:
     """Planner names: every module of this package except the shared ones."""
     import autonomy.planners as package
 
-    shared = {"base", "collision", "escape", "min_jerk", "reference"}
+    shared = {"base", "collision", "escape", "min_jerk", "reference", "reference_kernels"}
     return sorted(m.name for m in pkgutil.iter_modules(package.__path__) if m.name not in shared)
 
 

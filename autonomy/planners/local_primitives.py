@@ -24,7 +24,8 @@ from autonomy.planners.base import Planner, PlannerLimits, PlanRequest, Trajecto
 from autonomy.planners.collision import dynamic_gaps, static_hits
 from autonomy.planners.escape import EscapeConfig, choose_escape
 from autonomy.planners.min_jerk import peak_norms, quintic_coefficients, sample_segments
-from autonomy.planners.reference import local_order, local_segments, unsafe_five_points
+from autonomy.planners.reference import local_order
+from autonomy.planners.reference_kernels import first_free_local_segment
 
 
 @dataclass(frozen=True)
@@ -195,24 +196,20 @@ class LocalPrimitives(Planner):
     def _plan_reference(self, req: PlanRequest) -> Trajectory | None:
         """The first heading, in goal-angle order, whose segment passes the five-point check."""
         lim = self.limits
-        order = local_order(req.position, req.target)
-        for start in range(0, len(order), self.config.chunk):  # in try order, a batch at a time
-            t, p, v, a = local_segments(
-                req.position,
-                req.velocity,
-                req.acceleration,
-                req.target,
-                lim.v_max,
-                lim.dt,
-                order[start : start + self.config.chunk],
-            )
-            times = req.time + t[1:]
-            unsafe = unsafe_five_points(req.grid, req.tracks, p[:, 1:], times, lim.radius)
-            ok = np.flatnonzero(~unsafe.any(axis=1))
-            if ok.size:
-                c = int(ok[0])
-                return Trajectory(req.time, lim.dt, p[c], v[c], a[c])
-        return None
+        found = first_free_local_segment(
+            req.position,
+            req.velocity,
+            req.acceleration,
+            req.target,
+            lim.v_max,
+            lim.dt,
+            local_order(req.position, req.target),
+            req.grid,
+            req.tracks,
+            req.time,
+            lim.radius,
+        )
+        return None if found is None else Trajectory(req.time, lim.dt, *found)
 
     def _escape(
         self, req: PlanRequest, gap: np.ndarray, static_ok: np.ndarray, first: np.ndarray

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bridge.scenario import parse_scenario
-from sitl.sensor import KIND_DYNAMIC, KIND_STATIC, RaySensor, ray_offsets
+from sitl.sensor import KIND_DYNAMIC, KIND_STATIC, RaySensor, march_rays, ray_offsets
 from sitl.world import World
 
 
@@ -105,3 +105,57 @@ def test_reference_sampled_rays_step_past_small_discs_and_stop_in_the_wall_band(
     diagonal = sampled.scan(world(), (46.0, 46.0), np.pi / 4)  # 1.27 m apart, into the band
     assert diagonal.ranges[0] == pytest.approx(4 * 0.9 * np.sqrt(2))  # 49.6 m: cell 49
     assert sampled.last_kinds[0] == KIND_STATIC
+
+
+def _march_rays_arrays(world, origin, d, max_range, step):
+    """The array formulation the compiled `march_rays` replaced: (R, K, N) at once."""
+    spacing = step / np.maximum(np.abs(d).max(axis=1), 1e-12)
+    k = np.arange(1, int(np.ceil(max_range / step)) + 2)
+    dist = spacing[:, None] * k[None, :]
+    valid = dist < max_range
+    pts = origin + dist[..., None] * d[:, None, :]
+    static = world.static
+    cells = np.floor(pts / static.resolution).astype(np.int64)
+    shape = static.occupancy.shape
+    inside_map = (cells >= 0).all(axis=2) & (cells[..., 0] < shape[0]) & (cells[..., 1] < shape[1])
+    occupied = np.ones(valid.shape, dtype=bool)
+    occupied[inside_map] = static.occupancy[cells[inside_map][:, 0], cells[inside_map][:, 1]]
+    owner_k = np.full(valid.shape, -1)
+    state = world.obstacles
+    if len(state.radii):
+        gap2 = ((pts[:, :, None, :] - state.positions[None, None]) ** 2).sum(axis=3)
+        inside = gap2 <= state.radii**2
+        owner_k = np.where(inside.any(axis=2), inside.argmax(axis=2), -1)
+    dynamic = (owner_k >= 0) & valid
+    stop = dynamic | (occupied & valid)
+    any_stop, first = stop.any(axis=1), stop.argmax(axis=1)
+    rows = np.arange(len(d))
+    ranges = np.where(any_stop, dist[rows, first], max_range)
+    is_dyn = any_stop & dynamic[rows, first]
+    kinds = np.where(is_dyn, KIND_DYNAMIC, np.where(any_stop, KIND_STATIC, 0))
+    return ranges, kinds.astype(np.int8), np.where(is_dyn, owner_k[rows, first], -1)
+
+
+def test_marched_rays_are_the_array_formulation_to_the_bit():
+    """The compiled march gives exactly what the (R, K, N) array formulation gives: ranges,
+    kinds and owners, over crowded, overlapping and empty worlds, from in and off the map."""
+    rng = np.random.default_rng(5)
+    for case in range(60):
+        n = 0 if case % 10 == 0 else int(rng.integers(1, 40))
+        items = [
+            {"position": [float(x), float(y)], "radius": float(r)}
+            for x, y, r in zip(
+                rng.uniform(1, 49, n), rng.uniform(1, 49, n), rng.uniform(0.3, 2.5, n),
+                strict=True,
+            )
+        ]  # fmt: skip
+        blocks = [{"min": [20.0, 5.0], "max": [23.5, 30.0]}] if case % 3 == 0 else []
+        w = world(items=items, static=blocks, walls=case % 4 != 1)
+        origin = rng.uniform(-2.0, 52.0, 2) if case % 7 == 0 else rng.uniform(1.0, 49.0, 2)
+        angles = rng.uniform(-np.pi, np.pi, 50)
+        d = np.column_stack((np.cos(angles), np.sin(angles)))
+        max_range = float(rng.choice([8.0, 12.5, 30.0]))
+        got = march_rays(w, origin, d, max_range, 0.9)
+        want = _march_rays_arrays(w, origin, d, max_range, 0.9)
+        for g, x in zip(got, want, strict=True):
+            assert g.dtype == x.dtype and np.array_equal(g.view(np.uint8), x.view(np.uint8))
