@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -22,7 +23,7 @@ from autonomy.stack import AvoidanceStack, Command, Estimate, stack_config
 from bridge.scenario import Scenario
 from sitl.control import Setpoint
 from sitl.kinematic import make_vehicle
-from sitl.params import McParams
+from sitl.params import McParams, SihParams, with_param
 from sitl.sensor import REFERENCE_SAMPLE_STEP, RaySensor
 from sitl.world import World
 
@@ -52,11 +53,20 @@ class _Body:
     sends: the plan's state in local NED, now for the PX4-like vehicle (its controller
     extrapolates it over the cycle), at the end of the cycle for the kinematic one."""
 
-    def __init__(self, scenario: Scenario, model: str, start: np.ndarray, yaw: float) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        model: str,
+        start: np.ndarray,
+        yaw: float,
+        params: Mapping[str, float] | None = None,
+    ) -> None:
         self.start, self.altitude = start, scenario.vehicle.altitude
+        sih, mc = _vehicle_params(scenario, params or {})
         self.vehicle = make_vehicle(
             model,
-            mc=_mc_params(scenario),
+            sih=sih,
+            mc=mc,
             position=(0.0, 0.0, -self.altitude),
             yaw=yaw,
             period=scenario.run.dt,
@@ -87,14 +97,19 @@ class _Body:
         self.vehicle.step(setpoint, dt)
 
 
-def _mc_params(scenario: Scenario) -> McParams:
+def _vehicle_params(scenario: Scenario, params: Mapping[str, float]) -> tuple[SihParams, McParams]:
+    """The scenario's limits on PX4's defaults, then `params` (PX4's names, checked)."""
     v = scenario.vehicle
-    return dataclasses.replace(
+    mc = dataclasses.replace(
         McParams(),
         MPC_XY_VEL_MAX=max(v.max_speed * 1.5, 1.0),
         MPC_ACC_HOR_MAX=max(v.max_accel * 1.5, 1.0),
         MPC_YAWRAUTO_MAX=math.degrees(v.max_yaw_rate),
     )
+    sih = SihParams()
+    for name, value in params.items():
+        sih, mc = with_param(sih, mc, name, value)
+    return sih, mc
 
 
 def run_closed_loop(
@@ -104,9 +119,11 @@ def run_closed_loop(
     vehicle: VehicleModel | None = None,
     stack: AvoidanceStack | None = None,
     profile: Profile | None = None,
+    params: Mapping[str, float] | None = None,
 ) -> FlightResult:
     """Fly one scenario; `planner`/`gaze` override the scenario's autonomy section, and
-    `vehicle` its `vehicle.model`, `profile` its `autonomy.profile`."""
+    `vehicle` its `vehicle.model`, `profile` its `autonomy.profile`; `params` sets the
+    PX4-like controller's parameters (McParams names, e.g. SWV_DRAG_FF)."""
     stack = stack or AvoidanceStack(stack_config(scenario, planner, gaze, profile))
     world = World(scenario)
     step = REFERENCE_SAMPLE_STEP if stack.config.profile.rays == "sampled" else None
@@ -117,7 +134,7 @@ def run_closed_loop(
     goal = np.asarray(scenario.vehicle.goal, dtype=np.float64)
     yaw0 = start_heading(stack.config.profile, start, goal)
     model = scenario.vehicle.model if vehicle is None else vehicle
-    body = _Body(scenario, "px4" if model == "physics" else model, start, yaw0)
+    body = _Body(scenario, "px4" if model == "physics" else model, start, yaw0, params)
     rows: list[tuple[float, float, float, float]] = []  # t, x, y, yaw
     outcome: Outcome = "timeout"
     min_gap, no_plan = np.inf, 0

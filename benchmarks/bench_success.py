@@ -45,6 +45,7 @@ class Job:
     vehicle: str
     profile: Profile
     draw: str
+    params: tuple[tuple[str, float], ...] = ()  # the PX4-like vehicle's parameters
 
 
 @dataclass(frozen=True)
@@ -87,7 +88,8 @@ def _fly(jobs: list[Job]) -> list[Row]:
         trial = Trial(spec.map_id, job.trial, pair.start, pair.goal, speed, job.planner, job.gaze)
         scenario = _with_profile(trial_scenario(spec, trial), spec.scenario, job)
         try:
-            outcome = run_closed_loop(scenario, profile=job.profile).outcome
+            flight = run_closed_loop(scenario, profile=job.profile, params=dict(job.params))
+            outcome = flight.outcome
         except Exception as exc:  # a bug in one flight must not lose the table: count it
             print(f"  error in {job}: {exc!r}", file=sys.stderr, flush=True)
             outcome = "error"
@@ -121,7 +123,16 @@ def _jobs(args: argparse.Namespace) -> list[Job]:
             for planner in args.planners:
                 for gaze in args.gazes:
                     jobs.append(
-                        Job(index, trial, planner, gaze, args.vehicle, args.profile, args.draw)
+                        Job(
+                            index,
+                            trial,
+                            planner,
+                            gaze,
+                            args.vehicle,
+                            args.profile,
+                            args.draw,
+                            args.params,
+                        )
                     )
     return jobs
 
@@ -138,6 +149,7 @@ def _report(rows: list[Row], args: argparse.Namespace, seconds: float) -> None:
         f"Dataset I success table: {args.maps} maps x {args.trials} trials = {flights} flights "
         f"per combination, {args.vehicle} vehicle, profile {args.profile.name}, "
         f"{args.draw} draw, "
+        f"{' '.join(f'{k}={v:g}' for k, v in args.params) or 'default parameters'}, "
         f"{seconds:.0f} s on {args.workers} workers"
     )
     speeds = sorted({r.obstacle_speed for r in rows})
@@ -155,6 +167,24 @@ def _report(rows: list[Row], args: argparse.Namespace, seconds: float) -> None:
         print(f"  {name:<28}{cells}")
 
 
+def _params(parser: argparse.ArgumentParser, items: list[str]) -> tuple[tuple[str, float], ...]:
+    """`--param NAME=VALUE` pairs, checked against the vehicle's parameters (PX4's names)."""
+    from bridge.errors import SwerveError
+    from sitl.params import McParams, SihParams, with_param
+
+    out = []
+    for item in items:
+        name, sep, raw = item.partition("=")
+        try:
+            value = float(raw)
+            with_param(SihParams(), McParams(), name, value)
+        except (ValueError, SwerveError) as exc:
+            reason = exc if sep and isinstance(exc, SwerveError) else "expected NAME=NUMBER"
+            parser.error(f"--param {item!r}: {reason}")
+        out.append((name, value))
+    return tuple(out)
+
+
 def main(argv: list[str] | None = None) -> None:
     """`python -m benchmarks` calls this without arguments: then a quick 6 x 1 table."""
     parser = argparse.ArgumentParser(prog="bench_success", description=__doc__)
@@ -166,12 +196,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--profile", default="swerve", help="swerve or reference")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--draw", choices=("per_trial", "per_map"), default="per_trial")
+    parser.add_argument(
+        "--param", action="append", default=[], metavar="NAME=VALUE", help="vehicle parameter"
+    )
     parser.add_argument("--planners", nargs="+", default=list(PLANNERS), choices=PLANNERS)
     parser.add_argument("--gazes", nargs="+", default=list(GAZES), choices=GAZES)
     args = parser.parse_args([] if argv is None else argv)
     args.profile = profile_named(args.profile).with_changes(
         **dict(parse_setting(item) for item in args.set)
     )
+    args.params = _params(parser, args.param)
     jobs = _jobs(args)
     batches = [jobs[i :: args.workers * 4] for i in range(args.workers * 4)]
     start = time.perf_counter()

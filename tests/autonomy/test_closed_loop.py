@@ -1,8 +1,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from autonomy.closed_loop import run_closed_loop
+from bridge.errors import SwerveError
 from bridge.scenario import apply_overrides, default_scenario, parse_scenario, scenario_to_dict
 
 
@@ -36,3 +38,16 @@ def test_a_trial_ends_at_its_first_event():
     assert result.outcome == "timeout"
     assert result.time <= 2.0
     assert 2.0 < result.path_length < 10.0  # it was on its way
+
+
+def test_vehicle_parameters_change_the_flight_and_are_checked():
+    """`params` reaches the PX4-like vehicle: swerve's former feed-forwards fly another path."""
+    scenario = _easy_map(2)
+    base = run_closed_loop(scenario, "local_primitives", "fullrange")
+    ff = run_closed_loop(
+        scenario, "local_primitives", "fullrange", params={"SWV_DRAG_FF": 1.0, "SWV_ATT_FF": 1.0}
+    )
+    n = min(len(base.path), len(ff.path))
+    assert not np.array_equal(base.path[:n], ff.path[:n])
+    with pytest.raises(SwerveError, match="MPC_NOPE"):
+        run_closed_loop(scenario, "local_primitives", "fullrange", params={"MPC_NOPE": 1.0})
