@@ -233,9 +233,49 @@ class FlightNode:
         c = self.config
         keepalive = 1.0 / c.stream_hz
         frame_wait = max(c.perception_timeout / 2.0, keepalive)
+        fds = [self.link.fileno()] + ([self.feed.fileno()] if self.feed else [])
+        self._wake_on_full_set()
+        try:
+            return self._wait_tick_loop(keepalive, frame_wait, fds)
+        finally:
+            self.link.wake_when(None)
+            if self.feed is not None:
+                self.feed.wake_when(None)
+
+    def _wake_on_full_set(self) -> None:
+        """Wake this thread once the tick's telemetry and (in flight) its frame are both in,
+        not for each sample before (a thread wake-up costs tens of us, and the telemetry
+        streams at 30 Hz): the wait's own checks and timeouts decide, as without it."""
+        due = self._last_tick_time + self.config.period - TIME_EPS
+        half = self.config.period / 2 + TIME_EPS
+        feed, link = self.feed, self.link
+        if feed is None or self._phase not in ("engage", "fly"):
+            link.wake_when(lambda st: st.time >= due)
+            if feed is not None:
+                feed.wake_when(lambda _frame: False)
+            return
+
+        def frame_ok(frame: Perception | None, st: VehicleState) -> bool:
+            return (
+                frame is not None
+                and frame.stamp > self._last_stamp
+                and (frame.stamp >= st.time - half)
+            )
+
+        def link_ready(st: VehicleState) -> bool:
+            return st.time >= due and frame_ok(feed.latest(), st)
+
+        def feed_ready(frame: Perception) -> bool:
+            st = link.state()
+            return st is not None and st.time >= due and frame_ok(frame, st)
+
+        link.wake_when(link_ready)
+        feed.wake_when(feed_ready)
+
+    def _wait_tick_loop(self, keepalive: float, frame_wait: float, fds: list[int]) -> _Tick | None:
+        c = self.config
         fresh_since: float | None = None
         fresh_time = 0.0
-        fds = [self.link.fileno()] + ([self.feed.fileno()] if self.feed else [])
         while not self._stop:
             self.link.poll(0.0)
             state = self.link.state()

@@ -178,6 +178,12 @@ class VehicleLink(ABC):
     def close(self) -> None:
         """Release the transport."""
 
+    def wake_when(self, ready: Callable[[VehicleState], bool] | None) -> None:
+        """Let telemetry turn `fileno` readable only when `ready(state)` holds (None: always),
+        where the transport decodes off the caller's thread; a hint that saves the waiter
+        wake-ups for samples it would not act on, never a condition it relies on."""
+        return None
+
     def request_streams(self, rates: dict[int, float]) -> None:
         """Ask for these message rates (Hz, 0 = off) on our link, where the transport can."""
         return None

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from autonomy.link.wake import WakePipe
@@ -37,6 +38,7 @@ class PerceptionFeed:
         self._latest: Perception | None = None
         self.frames = 0
         self._wake = WakePipe()
+        self._ready: Callable[[Perception], bool] | None = None
 
     def subscribe(self, session, vehicle: str) -> list:
         """Declare the two subscribers on `session`; the caller keeps the handles alive."""
@@ -62,7 +64,9 @@ class PerceptionFeed:
                     )
                     self.frames += 1
                     self._cond.notify_all()
-                    self._wake.notify()
+                    ready = self._ready
+                    if ready is None or ready(self._latest):
+                        self._wake.notify()
                 for old in [s for s in self._scans if s <= stamp]:
                     del self._scans[old]
                 for old in [s for s in self._detections if s <= stamp]:
@@ -74,6 +78,11 @@ class PerceptionFeed:
     def fileno(self) -> int:
         """Readable when a new frame came: lets the node `select` on MAVLink and perception."""
         return self._wake.fileno()
+
+    def wake_when(self, ready: Callable[[Perception], bool] | None) -> None:
+        """Let a new frame turn `fileno` readable only when `ready(frame)` holds (None:
+        always): the node waits for a tick's telemetry and frame once, not per half."""
+        self._ready = ready
 
     def drain(self) -> None:
         """Clear the wake-ups (call before looking at `latest`)."""

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 from autonomy.link.base import (
@@ -74,6 +75,7 @@ class ZenohLink(VehicleLink):
         self._acks: dict[int, tuple[threading.Event, list[Any]]] = {}
         self._mode_sent: tuple[tuple[bool, bool, bool], int] | None = None
         self._wake_pipe = WakePipe()
+        self._ready: Callable[[VehicleState], bool] | None = None
         self._setpoint_cls = msg_class(topics.TRAJECTORY_SETPOINT.type)
         self.node = RosNode(session, self.graph, NODE_NAME)
         self._mode = self.node.publisher(topics.OFFBOARD_CONTROL_MODE)
@@ -102,7 +104,9 @@ class ZenohLink(VehicleLink):
         with self._lock:
             self._state = state
             self._seen += 1
-        self._wake_pipe.notify()
+        ready = self._ready
+        if ready is None or ready(state):
+            self._wake_pipe.notify()
 
     def _on_status(self, msg: Any) -> None:
         with self._lock:
@@ -146,6 +150,9 @@ class ZenohLink(VehicleLink):
 
     def fileno(self) -> int:
         return self._wake_pipe.fileno()
+
+    def wake_when(self, ready: Callable[[VehicleState], bool] | None) -> None:
+        self._ready = ready
 
     def state(self) -> VehicleState | None:
         return self._state

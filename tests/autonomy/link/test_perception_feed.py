@@ -111,3 +111,37 @@ def test_half_frames_pair_by_stamp_and_never_pile_up() -> None:
     feed.push(scan(10.0))
     assert feed.latest().stamp == 10.0 and feed.frames == 2
     feed.close()
+
+
+def test_a_frame_wakes_the_waiter_only_when_its_gate_says_the_set_is_whole() -> None:
+    """`wake_when`: a complete frame the node would not act on yet (its telemetry not in)
+    is kept but does not turn the descriptor readable; one that completes the set does."""
+    import select
+
+    from bridge.schemas.perception import Detections, Scan
+
+    feed = PerceptionFeed()
+    try:
+        telemetry_in = [False]
+        feed.wake_when(lambda frame: telemetry_in[0] and frame.stamp >= 1.0)
+
+        def readable() -> bool:
+            return bool(select.select([feed.fileno()], [], [], 0.0)[0])
+
+        def frame(t: float) -> None:
+            feed.push(Scan(stamp=t, origin=(0.0, 0.0), angles=[0.0], ranges=[1.0], hits=[False]))
+            feed.push(Detections(stamp=t))
+
+        frame(1.0)
+        assert feed.latest() is not None and feed.latest().stamp == 1.0
+        assert not readable()  # kept, but no wake-up: the telemetry is not in
+        telemetry_in[0] = True
+        frame(1.1)
+        assert readable()
+        feed.drain()
+        feed.wake_when(None)  # no gate: every new frame wakes
+        telemetry_in[0] = False
+        frame(1.2)
+        assert readable()
+    finally:
+        feed.close()
