@@ -57,6 +57,9 @@ class Profile:
     # autonomy/gaze/reference.py): FullRange holds its yaw, LookAhead turns only when moving,
     # LookGoal looks along the plan, Oxford and Owl as that code computes them.
     gaze_rules: Rules = "swerve"
+    # MPC: swerve's real-time-iteration QP with escapes, or the reference code's NLP (soft
+    # ellipse constraints, cumulative obstacle prediction, IPOPT for its FORCESPRO).
+    mpc_rules: Rules = "swerve"
     # The heading at the start of an in-process flight: toward the goal, or the reference's
     # fixed start heading (pygame -90 degrees: the map's +y axis) whatever the goal.
     start_yaw: Literal["to_goal", "plus_y"] = "to_goal"
@@ -82,6 +85,7 @@ REFERENCE = Profile(
     sense="after_obstacles_move",
     rays="sampled",
     gaze_rules="reference",
+    mpc_rules="reference",
     start_yaw="plus_y",
 )
 PROFILES = {p.name: p for p in (SWERVE, REFERENCE)}
@@ -112,6 +116,10 @@ def planner_options(profile: Profile, planner: str) -> dict[str, object]:
         from autonomy.planners.global_primitives import GlobalPrimitivesConfig
 
         return {"config": GlobalPrimitivesConfig(rules=profile.global_rules, escape=None)}
+    if planner == "mpc" and profile.mpc_rules != "swerve":
+        from autonomy.planners.mpc import MpcConfig
+
+        return {"config": MpcConfig(rules=profile.mpc_rules, escape=None)}
     return {}
 
 

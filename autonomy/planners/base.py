@@ -191,7 +191,15 @@ def available() -> list[str]:
     """Planner names: every module of this package except the shared ones."""
     import autonomy.planners as package
 
-    shared = {"base", "collision", "escape", "min_jerk", "reference", "reference_kernels"}
+    shared = {
+        "base",
+        "collision",
+        "escape",
+        "min_jerk",
+        "reference",
+        "reference_kernels",
+        "reference_mpc",
+    }
     return sorted(m.name for m in pkgutil.iter_modules(package.__path__) if m.name not in shared)
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from typing import Literal
 
 import casadi as ca
 import numpy as np
@@ -53,6 +54,8 @@ class MpcConfig:
     # no plan and flies a checked escape manoeuvre if one is safe; on a QP failure, or with
     # None here, it brakes.
     escape: EscapeConfig | None = field(default_factory=EscapeConfig)
+    # "reference": the paper code's MPC instead (autonomy/planners/reference_mpc.py).
+    rules: Literal["swerve", "reference"] = "swerve"
 
 
 @dataclass(frozen=True)
@@ -249,6 +252,8 @@ class Mpc(Planner):
         return choose_escape(req, self.limits, self.config.escape).safe
 
     def _plan(self, req: PlanRequest) -> Trajectory | None:
+        if self.config.rules == "reference":
+            return self._plan_reference(req)
         cfg, lim = self.config, self.limits
         n = cfg.horizon
         z = self._warm_start()
@@ -298,3 +303,22 @@ class Mpc(Planner):
             return None
         acc = np.vstack((u, u[-1:]))
         return Trajectory(req.time, cfg.step, pos, vel, acc)
+
+    def _plan_reference(self, req: PlanRequest) -> Trajectory | None:
+        from autonomy.planners import reference_mpc
+
+        lim, dt = self.limits, self.config.step
+        tracks = req.tracks
+        here = np.asarray(req.position, dtype=np.float64)
+        obstacles = reference_mpc.stage_obstacles(
+            tracks.predict(req.time)[0], tracks.velocities, tracks.radii, here, dt
+        )
+        self.solves += 1
+        out = reference_mpc.solve(
+            here, np.asarray(req.velocity), req.target, obstacles, lim.v_max, lim.a_max, dt
+        )
+        if out is None:
+            self.failures += 1
+            return None
+        pos, vel, u = out
+        return Trajectory(req.time, dt, pos, vel, np.vstack((u, u[-1:])))

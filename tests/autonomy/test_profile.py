@@ -45,7 +45,7 @@ def test_reference_switches_only_what_it_names(planner: str) -> None:
     expected = {
         "local_primitives": {"rules"},
         "global_primitives": {"rules", "escape"},
-        "mpc": set(),
+        "mpc": {"rules", "escape"},
     }[planner]
     assert _diff(base.planner.config, ref.planner.config) == expected
     assert type(base.gaze) is type(ref.gaze)
