@@ -350,3 +350,26 @@ def test_per_trial_needs_generated_obstacles() -> None:
     data["base"] = {}
     with pytest.raises(ConfigError, match=r"trials\.draw: per_trial needs base\.obstacles\.random"):
         parse_dataset(data, "tiny.yaml")
+
+
+@pytest.mark.parametrize(
+    ("name", "model"), [("dataset1_slice", "kinematic"), ("dataset1_slice_px4", "px4")]
+)
+def test_the_table_slices_give_432_flights_per_combination_over_all_27_settings(
+    name: str, model: str
+) -> None:
+    dataset = load_dataset(SCENARIOS / f"{name}.yaml")
+    maps = expand_maps(dataset)
+    settings = {
+        (
+            m.scenario.obstacles.random.count,
+            m.scenario.obstacles.random.radius,
+            m.scenario.obstacles.random.speed,
+        )
+        for m in maps
+    }
+    assert len(settings) == 27 and len(maps) == 54
+    assert len(maps) * dataset.trials.per_map == 432  # Wilson 95 % at most +-0.047
+    assert len(dataset.combinations) == 9 and dataset.trials.draw == "per_trial"
+    assert {m.scenario.vehicle.model for m in maps} == {model}
+    assert {m.scenario.autonomy.profile for m in maps} == {"reference"}
