@@ -214,25 +214,37 @@ def bench_lockstep_flight(scenario_path: Path, model: str = "px4") -> float:
     return sim_s / gap.sum()
 
 
-def bench_links(scenario_path: Path) -> None:
+def bench_links(scenario_path: Path, repeat: int = 1) -> None:
     """The same lockstepped flight over MAVLink and over PX4's ROS 2 topics on Zenoh (CDR):
-    the traced transport per step of each, the Zenoh link's beside MAVLink's in this run."""
-    rows = {}
-    for connect in ("mavlink", "zenoh"):
-        trace = Path(tempfile.mkdtemp()) / f"{connect}-trace.json"
-        result, timed, _ = _fly(scenario_path, lockstep=True, trace=trace, connect=connect)
-        gap = np.asarray(timed.tick_gap)
-        _, _work, transport = _transport(timed.token_sent, timed.tick_ready, trace)
-        rows[connect] = (result, gap, transport)
-        print(f"lockstep flight over {connect}: {result.outcome}, "
-              f"{len(gap) * 0.1 / gap.sum():.1f}x real time")  # fmt: skip
-        print(f"  wall per 0.1 s control step   {summary_ms(gap)}")
-        print(f"  transport per step, traced    {summary_ms(transport)}  (n={len(transport)})")
-    step = np.median(rows["zenoh"][1]) / np.median(rows["mavlink"][1])
-    ratio = np.median(rows["zenoh"][2]) / np.median(rows["mavlink"][2])
-    print(f"  over Zenoh / over MAVLink, medians in this run: step {step:.2f}, traced transport "
-          f"{ratio:.2f} (over Zenoh the token is stamped where the SITL handles it: on the "
-          f"Zenoh thread while the loop waits, else on the loop thread)")  # fmt: skip
+    the traced transport per step of each, the Zenoh link's beside MAVLink's in this run.
+    `repeat`: that many pairs, flown alternately (a shared machine's load drifts within
+    minutes), and the median of the pairs' ratios."""
+    ratios = []
+    for _ in range(repeat):
+        rows = {}
+        for connect in ("mavlink", "zenoh"):
+            trace = Path(tempfile.mkdtemp()) / f"{connect}-trace.json"
+            result, timed, _ = _fly(scenario_path, lockstep=True, trace=trace, connect=connect)
+            gap = np.asarray(timed.tick_gap)
+            _, _work, transport = _transport(timed.token_sent, timed.tick_ready, trace)
+            rows[connect] = (result, gap, transport)
+            speed, load = len(gap) * 0.1 / gap.sum(), os.getloadavg()[0]
+            print(f"lockstep flight over {connect}: {result.outcome}, {speed:.1f}x real time, "
+                  f"load {load:.1f}")  # fmt: skip
+            print(f"  wall per 0.1 s control step   {summary_ms(gap)}")
+            print(f"  transport per step, traced    {summary_ms(transport)}  (n={len(transport)})")
+        step = np.median(rows["zenoh"][1]) / np.median(rows["mavlink"][1])
+        ratio = np.median(rows["zenoh"][2]) / np.median(rows["mavlink"][2])
+        ratios.append((step, ratio))
+        print(f"  over Zenoh / over MAVLink, medians in this run: step {step:.2f}, traced "
+              f"transport {ratio:.2f} (over Zenoh the token is stamped where the SITL "
+              f"handles it: on the Zenoh thread while the loop waits, else on the loop "
+              f"thread)")  # fmt: skip
+    if repeat > 1:
+        steps, transports = zip(*ratios, strict=True)
+        print(f"over {repeat} pairs, median Zenoh / MAVLink: step {np.median(steps):.2f}, "
+              f"traced transport {np.median(transports):.2f} "
+              f"(range {min(transports):.2f}-{max(transports):.2f})")  # fmt: skip
 
 
 def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0) -> np.ndarray:
@@ -336,9 +348,14 @@ def bench_transport(scenario_path: Path) -> None:
 FLOOR_ZENOH, FLOOR_TOKEN_PORT, FLOOR_REPLY_PORT = "tcp/127.0.0.1:17533", 14771, 14772
 
 
-def _floor_steps(steps: int = 400, plan: float = 0.0, work: float = 0.0) -> np.ndarray:
+def _floor_steps(
+    steps: int = 400, plan: float = 0.0, work: float = 0.0, over_zenoh: bool = False
+) -> np.ndarray:
     """Wall time per step of the lockstep protocol's shape with nothing else: a UDP token out;
     two Zenoh puts and a UDP datagram back (`floor_peer`), waited for as the node waits.
+    `over_zenoh`: the ROS 2 link's shape, a Zenoh token out and three Zenoh puts back, this
+    side woken once per step (when the third is in), the peer handling the token on Zenoh's
+    thread, as `swerve fly --connect zenoh` and `swerve sitl` do.
     `plan`, `work`: seconds this side (the planner) and the peer (the SITL's step) spend busy
     per step, so each side idles as long as in a flight; `work` is not counted."""
     import select
@@ -346,23 +363,27 @@ def _floor_steps(steps: int = 400, plan: float = 0.0, work: float = 0.0) -> np.n
     from autonomy.link.wake import WakePipe
     from bridge.zenoh import SessionConfig, open_session
 
+    ports = ("zenoh", "-") if over_zenoh else (str(FLOOR_TOKEN_PORT), str(FLOOR_REPLY_PORT))
     peer = subprocess.Popen(
-        [sys.executable, "-m", "benchmarks.floor_peer", str(FLOOR_TOKEN_PORT),
-         str(FLOOR_REPLY_PORT), FLOOR_ZENOH, str(work)],
+        [sys.executable, "-m", "benchmarks.floor_peer", *ports, FLOOR_ZENOH, str(work)],
         cwd=ROOT,
-    )  # fmt: skip
+    )
     session = open_session(SessionConfig(connect=(FLOOR_ZENOH,)))
     wake, count = WakePipe(), [0]
+    per_step = 3 if over_zenoh else 2
 
     def on_sample(_sample) -> None:
         count[0] += 1
-        if count[0] % 2 == 0:
+        if count[0] % per_step == 0:
             wake.notify()
 
+    keys = ["bench/floor/detections", "bench/floor/scan"]
+    keys += ["bench/floor/odometry"] if over_zenoh else []
     subs = [
         session.declare_subscriber(key, zenoh.handlers.Callback(on_sample, indirect=False))
-        for key in ("bench/floor/detections", "bench/floor/scan")
+        for key in keys
     ]
+    token_pub = session.declare_publisher("bench/floor/token")
     reply = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     reply.bind(("127.0.0.1", FLOOR_REPLY_PORT))
     reply.setblocking(False)
@@ -374,9 +395,12 @@ def _floor_steps(steps: int = 400, plan: float = 0.0, work: float = 0.0) -> np.n
     try:
         time.sleep(1.0)  # the peer's session up and the subscriptions matched
         for _ in range(steps + 50):
-            want, got_reply = count[0] + 2, False
+            want, got_reply = count[0] + per_step, over_zenoh
             t0 = time.perf_counter_ns()
-            token.sendto(b"k" * 60, ("127.0.0.1", FLOOR_TOKEN_PORT))
+            if over_zenoh:
+                token_pub.put(b"k" * 84, attachment=b"a" * 33)
+            else:
+                token.sendto(b"k" * 60, ("127.0.0.1", FLOOR_TOKEN_PORT))
             deadline = time.monotonic() + 0.5
             while (count[0] < want or not got_reply) and time.monotonic() < deadline:
                 poller.poll(50)
@@ -391,6 +415,7 @@ def _floor_steps(steps: int = 400, plan: float = 0.0, work: float = 0.0) -> np.n
     finally:
         for sub in subs:
             sub.undeclare()
+        token_pub.undeclare()
         session.close()
         wake.close()
         reply.close()
@@ -413,6 +438,23 @@ def bench_protocol_floor() -> None:
     print(f"  both processes pinned to one core                          {summary_us(pinned)}")
     gapped = _floor_steps(plan=0.0013, work=0.0009)
     print(f"  each side busy as in the flight (1.3 ms / 0.9 ms per step) {summary_us(gapped)}")
+    bench_zenoh_floor(gapped)
+
+
+def bench_zenoh_floor(udp_gapped: np.ndarray | None = None) -> None:
+    """The same floor in the ROS 2 link's shape (a Zenoh token, three Zenoh puts back), each
+    beside the MAVLink shape's measured in this run."""
+    udp = _floor_steps()
+    zen = _floor_steps(over_zenoh=True)
+    print(f"protocol floor, UDP token + 2 Zenoh puts + UDP back  {summary_us(udp)}")
+    print(f"  the ROS 2 link's shape: Zenoh token + 3 Zenoh puts {summary_us(zen)}  "
+          f"= {np.median(zen) / np.median(udp):.2f} x the UDP shape's")  # fmt: skip
+    if udp_gapped is None:
+        udp_gapped = _floor_steps(plan=0.0013, work=0.0009)
+    gapped = _floor_steps(plan=0.0013, work=0.0009, over_zenoh=True)
+    ratio = np.median(gapped) / np.median(udp_gapped)
+    print(f"  each side busy as in the flight: UDP shape {summary_us(udp_gapped)}, ROS 2 "
+          f"shape {summary_us(gapped)} = {ratio:.2f} x")  # fmt: skip
 
 
 def bench_round_trips() -> None:
@@ -508,9 +550,14 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="bench_lockstep")
     parser.add_argument("--vehicle", choices=("px4", "kinematic", "both"))
     parser.add_argument("--links", action="store_true", help="only MAVLink vs Zenoh link")
+    parser.add_argument("--floor", action="store_true", help="only the protocol floors")
+    parser.add_argument("--repeat", type=int, default=1, help="--links: pairs of flights")
     args = parser.parse_args([] if argv is None else argv)
     if args.links:
-        bench_links(SCENARIO)
+        bench_links(SCENARIO, max(1, args.repeat))
+        return
+    if args.floor:
+        bench_zenoh_floor()
         return
     if args.vehicle is not None:
         models = ("px4", "kinematic") if args.vehicle == "both" else (args.vehicle,)

@@ -143,7 +143,9 @@ class RosPublisher:
         return payload
 
     def put_cdr(self, payload: bytes) -> None:
-        attachment = Attachment(next(self._sequence), time.time_ns(), self.gid).encode()
+        # Attachment.encode's bytes, packed straight (no object per sample on the hot path)
+        stamp = time.time_ns()
+        attachment = _ATTACHMENT.pack(next(self._sequence), stamp, GID_SIZE, self.gid)
         self._publisher.put(payload, attachment=attachment)
 
     def matched(self) -> bool:
