@@ -71,10 +71,13 @@ class _Timed:
             return out
 
         def send_setpoint(sp):
+            # Stamped before the send: a sender preempted after its syscall (while the SITL
+            # already steps) must not shorten the traced transport.
+            before = time.perf_counter_ns()
             send(sp)
             if sp.stamp_ms != getattr(self, "_last_stamp", None):  # a tick's token
                 self._last_stamp, self._sent = sp.stamp_ms, time.perf_counter()
-                self.token_sent.setdefault(sp.stamp_ms, time.perf_counter_ns())
+                self.token_sent.setdefault(sp.stamp_ms, before)
 
         def timed_wait():
             tick = wait_tick()
@@ -240,6 +243,10 @@ def bench_links(scenario_path: Path, repeat: int = 1) -> None:
               f"transport {ratio:.2f} (over Zenoh the token is stamped where the SITL "
               f"handles it: on the Zenoh thread while the loop waits, else on the loop "
               f"thread)")  # fmt: skip
+    lean, full = (np.median(_sitl_work_per_step(scenario_path, lean=x)) for x in (True, False))
+    print(f"  SITL period in process: API streams as `swerve fly` sets them over MAVLink "
+          f"{lean * 1e3:.3f} ms, at PX4's full API rates (a Zenoh-only client) "
+          f"{full * 1e3:.3f} ms = {full / lean:.2f} x")  # fmt: skip
     if repeat > 1:
         steps, transports = zip(*ratios, strict=True)
         print(f"over {repeat} pairs, median Zenoh / MAVLink: step {np.median(steps):.2f}, "
@@ -247,10 +254,12 @@ def bench_links(scenario_path: Path, repeat: int = 1) -> None:
               f"(range {min(transports):.2f}-{max(transports):.2f})")  # fmt: skip
 
 
-def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0) -> np.ndarray:
+def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0, lean: bool = True) -> np.ndarray:
     """Wall time of the SITL's own work for one lockstep period, in-process: physics, world,
     sensor, autopilot, telemetry encoding and sending, perception publishing. `idle`: seconds
-    slept before each period, as a lockstepped SITL waits for its autonomy."""
+    slept before each period, as a lockstepped SITL waits for its autonomy. `lean`: the API
+    link's streams as `swerve fly` sets them over MAVLink; else PX4's full API-link rates, as
+    a client that speaks no MAVLink (`--connect zenoh`) leaves them."""
     from autonomy.node import LEAN_STREAMS
     from bridge.scenario import load_scenario
     from bridge.zenoh import SessionConfig, open_session
@@ -261,7 +270,7 @@ def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0) -> np.ndarray:
                                                              gcs_port=GCS_PORT))  # fmt: skip
     session = open_session(SessionConfig(listen=(ZENOH,)))
     publisher = attach_to_node(node, session, f"v{INSTANCE}")
-    for message_id, hz in LEAN_STREAMS.items():  # the streams `swerve fly` asks for
+    for message_id, hz in LEAN_STREAMS.items() if lean else ():  # as `swerve fly` asks
         node.autopilot.streams[0].set_interval(message_id, -1 if hz <= 0 else 1e6 / hz, 0)
     samples = []
     try:
