@@ -29,7 +29,6 @@ from autonomy.node import FlightResult
 from bridge.config import decode_json, encode_json
 from bridge.errors import SwerveError
 from bridge.scenario import Scenario, parse_scenario, scenario_to_dict
-from bridge.schemas.registry import TRUTH
 from bridge.zenoh import vehicle_key
 
 MISSION_KEY = "autonomy/mission"
@@ -198,6 +197,7 @@ def fly_once(mission: Mission, options: FlyOptions, session: Any) -> FlightResul
     from autonomy.link.base import Limits
     from autonomy.link.guard import Fence
     from autonomy.link.perception import PerceptionFeed
+    from autonomy.link.zenoh import graph_of
     from autonomy.node import FlightNode, NodeConfig, StackBrain
 
     scenario = mission.scenario
@@ -236,17 +236,19 @@ def fly_once(mission: Mission, options: FlyOptions, session: Any) -> FlightResul
             (options.ros_domain, options.ros_namespace),
         )
         stack.callback(link.close)
+        # the vehicle's ROS 2 graph: its perception and plan live beside its /fmu topics
+        graph = graph_of(options.vehicle, options.ros_domain, options.ros_namespace)
         feed = PerceptionFeed()
         stack.callback(feed.close)  # runs after the subscribers below are closed
-        handles = feed.subscribe(session, options.vehicle)
+        handles = feed.subscribe(session, graph)
         stack.callback(lambda: [h.close() for h in handles])
         brain = StackBrain(
-            scenario, mission.planner, mission.gaze, goal, session=session, vehicle=options.vehicle
+            scenario, mission.planner, mission.gaze, goal, session=session, vehicle=graph
         )
         stack.callback(brain.close)
         recorder = None
         if mission.record or mission.foxglove:
-            recorder = start_recorder(mission, session, options.vehicle, link)
+            recorder = start_recorder(mission, session, options.vehicle, link, graph)
             stack.callback(recorder.close)
         node = FlightNode(link, brain, config, feed=feed, log=options.log)
         result = node.run()
@@ -276,11 +278,10 @@ def await_truth(
     still on their way would reach the next flight's recorder. A recording with no truth at
     all (no simulator publishes any) has nothing to wait for.
     """
-    key = vehicle_key(vehicle, TRUTH)
     target = round(until * 1e9) - TRUTH_STAMP_SLACK_NS
     deadline = time.monotonic() + timeout
     while True:
-        newest = recorder.newest(key)
+        newest = recorder.newest_truth()
         if newest is None or newest >= target:
             return True
         if time.monotonic() >= deadline:
@@ -289,7 +290,7 @@ def await_truth(
 
 
 def recorder_truth_s(recorder: Any, vehicle: str) -> float:
-    newest = recorder.newest(vehicle_key(vehicle, TRUTH))
+    newest = recorder.newest_truth()
     return math.nan if newest is None else newest / 1e9
 
 
@@ -322,7 +323,7 @@ def make_link(
     )
 
 
-def start_recorder(mission: Mission, session: Any, vehicle: str, link: Any):
+def start_recorder(mission: Mission, session: Any, vehicle: str, link: Any, graph: Any = None):
     from bridge.recorder import Recorder, RecordingInfo
 
     scenario = mission.scenario
@@ -334,10 +335,10 @@ def start_recorder(mission: Mission, session: Any, vehicle: str, link: Any):
         ),
     )
     recorder.record_scenario(scenario_to_dict(scenario))
-    recorder.attach_zenoh(session, vehicle)
-    graph = getattr(link, "graph", None)
-    if graph is not None:  # flying PX4's ROS 2 topics: they are the flight's record
-        recorder.attach_ros2(session, graph)
+    recorder.attach_zenoh(session, vehicle, graph)
+    fmu = getattr(link, "graph", None)
+    if fmu is not None:  # flying PX4's ROS 2 topics: they are the flight's record
+        recorder.attach_ros2(session, fmu)
 
     def on_mavlink(raw: bytes, _outgoing: bool) -> None:
         state = link.state()

@@ -33,7 +33,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -538,7 +538,7 @@ class StackBrain(Brain):
         gaze: str,
         goal: tuple[float, float],
         session=None,
-        vehicle: str = "v0",
+        vehicle: Any = "v0",
     ) -> None:
         from autonomy.stack import setpoint_lead
 
@@ -550,13 +550,16 @@ class StackBrain(Brain):
         self.command = None
         self._publisher = None
         if session is not None:
+            from bridge.ros2.swerve import PathPublisher
             from bridge.schemas.registry import PLAN
             from bridge.zenoh import TypedPublisher
 
             self._publisher = TypedPublisher(session, vehicle, PLAN)
+            self._path = PathPublisher(self._publisher.node)
 
     def close(self) -> None:
         if self._publisher is not None:
+            self._path.close()
             self._publisher.close()
             self._publisher = None
 
@@ -618,22 +621,20 @@ class StackBrain(Brain):
         from bridge.schemas.plan import Plan, TrackedObstacles
 
         traj, tracks = command.trajectory, command.tracks
-        self._publisher.put(  # type: ignore[union-attr]
-            Plan(
-                stamp=command.time,
-                # the stack's own deadlock verdict (its profile's rule), for the log's scoring
-                status="deadlock" if command.deadlock else _PLAN_STATUS.get(command.status, "ok"),  # type: ignore[arg-type]
-                times=traj.times,
-                positions=traj.positions,
-                velocities=traj.velocities,
-                yaws=np.full(len(traj.times), command.yaw),
-                yaw=command.yaw,
-                goal=(float(self.goal_map[0]), float(self.goal_map[1])),
-                tracks=TrackedObstacles(
-                    tracks.ids, tracks.positions, tracks.velocities, tracks.radii
-                ),
-                cycle_time=cycle_time,
-                planner=self.planner,
-                gaze=self.gaze,
-            )
+        plan = Plan(
+            stamp=command.time,
+            # the stack's own deadlock verdict (its profile's rule), for the log's scoring
+            status="deadlock" if command.deadlock else _PLAN_STATUS.get(command.status, "ok"),  # type: ignore[arg-type]
+            times=traj.times,
+            positions=traj.positions,
+            velocities=traj.velocities,
+            yaws=np.full(len(traj.times), command.yaw),
+            yaw=command.yaw,
+            goal=(float(self.goal_map[0]), float(self.goal_map[1])),
+            tracks=TrackedObstacles(tracks.ids, tracks.positions, tracks.velocities, tracks.radii),
+            cycle_time=cycle_time,
+            planner=self.planner,
+            gaze=self.gaze,
         )
+        self._publisher.put(plan)  # type: ignore[union-attr]
+        self._path.put(plan, -self.scenario.vehicle.altitude)

@@ -1,6 +1,6 @@
 """Recorder throughput into MCAP, and `swerve analyze` time for an 80 s flight.
 
-Throughput: raw Zenoh-sized JSON payloads (odometry-like, ~300 B) pushed through the
+Throughput: CDR VehicleOdometry samples as they cross Zenoh (~120 B) pushed through the
 recorder's queue and writer thread into a zstd-chunked MCAP file, from the first enqueue
 to the closed file; plus the producer's cost per call (what the flight loop pays).
 Analysis: a scripted 80 s flight through the default world (truth, perception, PX4 topics,
@@ -18,8 +18,9 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from benchmarks.timing import summary_ms, summary_us
 from bridge.recorder import Recorder, RecordingInfo
+from bridge.ros2 import topics
+from bridge.ros2.types import build, encode
 from bridge.scenario import default_scenario, scenario_to_dict
-from bridge.schemas import VehicleOdometry
 from scenarios.analyze import analyze
 from scenarios.flight_log import load_flight
 
@@ -28,20 +29,25 @@ TELEMETRY_HZ = 250  # PX4's offboard link sends ~300 frames/s
 
 
 def throughput(directory: Path) -> None:
-    payload = VehicleOdometry(
-        timestamp=1_234_567,
-        timestamp_sample=1_234_000,
-        position=(12.345678, -3.21, -3.0),
-        q=(0.99, 0.0, 0.0, 0.14),
-        velocity=(1.5, 0.25, 0.0),
-    ).to_json()
+    odometry = topics.VEHICLE_ODOMETRY.type
+    payload = encode(
+        build(
+            odometry,
+            timestamp=1_234_567,
+            timestamp_sample=1_234_000,
+            position=(12.345678, -3.21, -3.0),
+            q=(0.99, 0.0, 0.0, 0.14),
+            velocity=(1.5, 0.25, 0.0),
+        ),
+        odometry,
+    )
     path = directory / "throughput.mcap"
     recorder = Recorder.to_file(path, RecordingInfo(command_line="bench"), visuals=False)
     calls = np.empty(MESSAGES)
     start = time.perf_counter()
     for i in range(MESSAGES):
         t0 = time.perf_counter()
-        recorder.record_payload("swerve/v0/fmu/out/vehicle_odometry", payload, i * 1000)
+        recorder.record_ros2("/fmu/out/vehicle_odometry", odometry, payload, i * 1000)
         calls[i] = time.perf_counter() - t0
     stats = recorder.close()
     elapsed = time.perf_counter() - start

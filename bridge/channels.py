@@ -31,10 +31,11 @@ from bridge.schemas.registry import TOPICS, split_key, topic_schema
 
 MAVLINK_TOPIC = "/mavlink"
 SCENARIO_TOPIC = "/scenario"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 """Version of the log layout; `swerve analyze` reads every format up to it and refuses
 newer files. 1: obstacles, trajectory and tracks as one array per column; 2: as arrays of
-row objects (readable by Foxglove's JSON Schema reader)."""
+row objects (readable by Foxglove's JSON Schema reader); 3: perception, truth and plan as
+the ROS 2 topics (CDR, `ros2msg` schemas) that crossed Zenoh."""
 METADATA_NAME = "swerve"
 RECORDER_METADATA_NAME = "swerve.recorder"
 RESULT_METADATA_NAME = "swerve.result"

@@ -23,7 +23,6 @@ from foxglove.messages import (
     Color,
     CubePrimitive,
     CylinderPrimitive,
-    FrameTransform,
     LinePrimitive,
     LinePrimitiveLineType,
     Point3,
@@ -38,8 +37,9 @@ from foxglove.messages import (
     Vector3,
 )
 
-from bridge.channels import ChannelSpec
+from bridge.channels import ChannelSpec, ros2_channel
 from bridge.errors import SwerveError
+from bridge.ros2.swervecdr import encode_transform
 from bridge.schemas.codec import SchemaDecodeError
 from bridge.schemas.plan import Plan
 from bridge.schemas.registry import PLAN, TRUTH
@@ -63,7 +63,7 @@ _TYPES: dict[str, Any] = {
     VEHICLE_TOPIC: SceneUpdate,
     SENSOR_TOPIC: SceneUpdate,
     PLAN_TOPIC: SceneUpdate,
-    TF_TOPIC: FrameTransform,
+    TF_TOPIC: None,
     POSE_TOPIC: PoseInFrame,
 }
 VISUAL_TOPICS: tuple[str, ...] = tuple(_TYPES)
@@ -80,7 +80,10 @@ _MAP_IN_WORLD = Quaternion(x=math.sqrt(0.5), y=math.sqrt(0.5), z=0.0, w=0.0)
 
 
 def visual_channel(topic: str) -> ChannelSpec:
-    """The channel of a visual topic, with the schema the Foxglove SDK ships."""
+    """The channel of a visual topic, with the schema the Foxglove SDK ships (`/tf`: ROS 2's
+    tf2_msgs/TFMessage, the one channel a ROS 2 sensor's own transforms share)."""
+    if topic == TF_TOPIC:
+        return ros2_channel(topic, "tf2_msgs/msg/TFMessage")
     schema = _TYPES[topic].get_schema()
     return ChannelSpec(
         topic=topic,
@@ -254,25 +257,18 @@ def plan_scene(plan: Plan, info: SceneInfo, ns: int) -> SceneUpdate:
     return SceneUpdate(entities=[entity])
 
 
-def map_transform(ns: int) -> FrameTransform:
-    return FrameTransform(
-        timestamp=timestamp(ns),
-        parent_frame_id=WORLD_FRAME,
-        child_frame_id=MAP_FRAME,
-        translation=Vector3(x=0.0, y=0.0, z=0.0),
-        rotation=_MAP_IN_WORLD,
-    )
+def map_transform(ns: int) -> bytes:
+    """world -> map as a tf2_msgs/TFMessage (CDR), the `/tf` of ROS 2 tools and Foxglove."""
+    q = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)  # as _MAP_IN_WORLD
+    return encode_transform(ns, WORLD_FRAME, MAP_FRAME, (0.0, 0.0, 0.0), q)
 
 
-def vehicle_transform(truth: SimTruth, ns: int) -> FrameTransform:
+def vehicle_transform(truth: SimTruth, ns: int, body: str = VEHICLE_FRAME) -> bytes:
+    """map -> base_link at the truth's pose, as a tf2_msgs/TFMessage (CDR)."""
     v = truth.vehicle
-    return FrameTransform(
-        timestamp=timestamp(ns),
-        parent_frame_id=MAP_FRAME,
-        child_frame_id=VEHICLE_FRAME,
-        translation=Vector3(x=v.position[0], y=v.position[1], z=-v.altitude),
-        rotation=_yaw_quaternion(v.yaw),
-    )
+    q = (0.0, 0.0, math.sin(v.yaw / 2.0), math.cos(v.yaw / 2.0))  # as _yaw_quaternion
+    xyz = (v.position[0], v.position[1], -v.altitude)
+    return encode_transform(ns, MAP_FRAME, body, xyz, q)
 
 
 def vehicle_pose(truth: SimTruth, ns: int) -> PoseInFrame:
@@ -310,24 +306,43 @@ class VisualDeriver:
         self._next_map = ns + self._map_period
         return [
             (MAP_TOPIC, map_scene(self.info, ns).encode()),
-            (TF_TOPIC, map_transform(ns).encode()),
+            (TF_TOPIC, map_transform(ns)),
         ]
+
+    def on_ros2(self, ros_type: str, payload: bytes, ns: int) -> list[Visual]:
+        """Visuals for one CDR sample of the truth or the plan."""
+        from bridge.ros2 import swervecdr
+        from bridge.ros2.types import CdrDecodeError
+
+        try:
+            if ros_type == "swerve_msgs/msg/SimTruth":
+                return self.on_truth(swervecdr.decode_truth(payload), ns)
+            if ros_type == "swerve_msgs/msg/Plan":
+                return self.on_plan(swervecdr.decode_plan(payload), ns)
+        except CdrDecodeError:
+            return []
+        return []
+
+    def on_truth(self, truth: SimTruth, ns: int) -> list[Visual]:
+        return [
+            *self._map(ns),
+            (OBSTACLES_TOPIC, obstacles_scene(truth, self.info, ns).encode()),
+            (VEHICLE_TOPIC, vehicle_scene(truth, ns).encode()),
+            (SENSOR_TOPIC, sensor_scene(truth, self.info, ns).encode()),
+            (TF_TOPIC, vehicle_transform(truth, ns)),
+            (POSE_TOPIC, vehicle_pose(truth, ns).encode()),
+        ]
+
+    def on_plan(self, plan: Plan, ns: int) -> list[Visual]:
+        return [(PLAN_TOPIC, plan_scene(plan, self.info, ns).encode())]
 
     def on_message(self, suffix: str, payload: bytes, ns: int) -> list[Visual]:
         """Visuals for one Zenoh payload (`suffix` relative to the vehicle namespace)."""
         try:
             if suffix == TRUTH:
-                truth = SimTruth.from_json(payload)
-                return [
-                    *self._map(ns),
-                    (OBSTACLES_TOPIC, obstacles_scene(truth, self.info, ns).encode()),
-                    (VEHICLE_TOPIC, vehicle_scene(truth, ns).encode()),
-                    (SENSOR_TOPIC, sensor_scene(truth, self.info, ns).encode()),
-                    (TF_TOPIC, vehicle_transform(truth, ns).encode()),
-                    (POSE_TOPIC, vehicle_pose(truth, ns).encode()),
-                ]
+                return self.on_truth(SimTruth.from_json(payload), ns)
             if suffix == PLAN:
-                return [(PLAN_TOPIC, plan_scene(Plan.from_json(payload), self.info, ns).encode())]
+                return self.on_plan(Plan.from_json(payload), ns)
         except SchemaDecodeError:
             return []
         return []

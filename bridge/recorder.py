@@ -38,11 +38,19 @@ from bridge.channels import (
     mavlink_channel,
     ros2_channel,
     scenario_channel,
-    zenoh_channel,
 )
 from bridge.errors import SwerveError
 from bridge.foxglove import VisualDeriver, visual_channel
-from bridge.schemas.registry import TOPICS, split_key, stamp_ns
+from bridge.ros2 import topics as ros_topics
+from bridge.ros2.swerve import vehicle_graph
+from bridge.schemas.registry import (
+    SCAN,
+    TRAJECTORY_SETPOINT,
+    VEHICLE_COMMAND,
+    VEHICLE_ODOMETRY,
+    VEHICLE_STATUS,
+    stamp_ns,
+)
 
 log = logging.getLogger("swerve.recorder")
 
@@ -169,13 +177,32 @@ def _scenario_spec(_topic: str) -> ChannelSpec:
 
 
 # Queue items: (kind, key, payload, log_time_ns or None, publish_time_ns)
-_ZENOH, _MAVLINK, _MESSAGE, _SCENARIO, _METADATA, _ROS2 = range(6)
+_MAVLINK, _MESSAGE, _SCENARIO, _METADATA, _ROS2 = range(5)
+TRUTH_TYPE = ros_topics.TRUTH.type
+_VISUAL_TYPES = frozenset((TRUTH_TYPE, ros_topics.PLAN.type))
+_PX4_TOPICS = {
+    VEHICLE_ODOMETRY: ros_topics.VEHICLE_ODOMETRY,
+    VEHICLE_STATUS: ros_topics.VEHICLE_STATUS,
+    TRAJECTORY_SETPOINT: ros_topics.TRAJECTORY_SETPOINT,
+    VEHICLE_COMMAND: ros_topics.VEHICLE_COMMAND,
+}
+
+
+def _px4_cdr(message: Any, ros_type: str) -> bytes:
+    """A `bridge.schemas.fmu` message (named as px4_msgs, field for field) as px4_msgs CDR."""
+    import dataclasses
+
+    from bridge.ros2.types import _defaults, build, encode
+
+    fields = _defaults(ros_type)[1]
+    values = {f.name: getattr(message, f.name) for f in dataclasses.fields(message)}
+    return encode(build(ros_type, **{k: v for k, v in values.items() if k in fields}), ros_type)
 
 
 class Recorder:
     """Records one vehicle's flight into `sinks` (an MCAP file, a live view, or both).
 
-    Thread-safe producers: `record_payload` (raw Zenoh key + bytes), `record` (a typed
+    Thread-safe producers: `record_ros2` (one ROS 2 sample as CDR), `record` (a typed
     message), `record_mavlink` (one raw MAVLink 2 frame), `record_scenario`. Use as a context
     manager, or call `close()`.
     """
@@ -199,7 +226,7 @@ class Recorder:
         self._flush_interval = flush_interval
         self._dialect = mavlink_dialect
         self._channels: dict[str, list[int | None]] = {}
-        self._suffixes: dict[str, str] = {}
+        self._specs: dict[str, Callable[[str], ChannelSpec]] = {}
         self._dropped: collections.Counter[str] = collections.Counter()
         self._messages = 0
         self._bytes = 0
@@ -207,6 +234,7 @@ class Recorder:
         self._subscriptions: list[tuple[Any, threading.Event]] = []
         self._newest: dict[str, int] = {}
         self._deriver = VisualDeriver() if visuals else None
+        self.graph = vehicle_graph(self.info.vehicle)
         self._error: BaseException | None = None
         self._enqueue(_METADATA, METADATA_NAME, self.info.metadata(), 0)
         self._thread = threading.Thread(target=self._run, name="swerve-recorder", daemon=True)
@@ -260,10 +288,6 @@ class Recorder:
         if len(self._queue) == 1:
             self._wake.set()
 
-    def record_payload(self, key: str, payload: bytes, log_time_ns: int | None = None) -> None:
-        """A Zenoh payload as received; without a stamp its JSON `stamp`/`timestamp` is used."""
-        self._enqueue(_ZENOH, key, payload, log_time_ns)
-
     def record_ros2(self, topic: str, ros_type: str, cdr: bytes, log_time_ns: int) -> None:
         """One ROS 2 sample (CDR, as it crossed Zenoh) on the channel named by its topic."""
         self._enqueue(_ROS2, topic, (ros_type, cdr), log_time_ns)
@@ -293,17 +317,16 @@ class Recorder:
         )
         self._subscriptions.append((subscription, done))
 
-    def newest(self, key: str) -> int | None:
-        """The newest log time (ns) written on Zenoh `key`, if any: lets a flight wait for a
-        stream that travels a longer way than its own link before it closes the log."""
-        return self._newest.get(key)
+    def newest_truth(self) -> int | None:
+        """The newest log time (ns) written on the simulator's truth, if any: lets a flight
+        wait for a stream that travels a longer way than its own link before it closes."""
+        return self._newest.get(TRUTH_TYPE)
 
     def record(self, suffix: str, message: Any, log_time_ns: int | None = None) -> None:
-        """A typed message for `swerve/<vehicle>/<suffix>` (encoded on the recorder thread)."""
-        key = f"swerve/{self.info.vehicle}/{suffix}"
-        self._enqueue(
-            _MESSAGE, key, message, stamp_ns(message) if log_time_ns is None else log_time_ns
-        )
+        """A typed message of `suffix` (`bridge.schemas.registry`), recorded as the CDR of its
+        ROS 2 topic in this vehicle's graph (encoded on the recorder thread)."""
+        t = stamp_ns(message) if log_time_ns is None else log_time_ns
+        self._enqueue(_MESSAGE, suffix, message, t)
 
     def record_mavlink(self, frame: bytes, log_time_ns: int) -> None:
         """One raw MAVLink frame (either direction) at simulation time `log_time_ns`."""
@@ -318,13 +341,39 @@ class Recorder:
         data = {k: v if isinstance(v, str) else json.dumps(v) for k, v in result.items()}
         self._enqueue(_METADATA, RESULT_METADATA_NAME, data, None)
 
-    def attach_zenoh(self, session: Any, vehicle: str | None = None) -> None:
-        """Record every key under `swerve/<vehicle>/` on this session."""
-        from bridge.zenoh import subscribe_raw
+    def attach_zenoh(self, session: Any, vehicle: str | None = None, graph: Any = None) -> None:
+        """Record swerve's ROS 2 topics of the vehicle (`/swerve/...` and the scans' `/tf`)
+        on this session: every sample of a type swerve knows, as the CDR that crossed."""
+        from bridge.ros2.swerve import vehicle_graph
 
-        namespace = f"swerve/{vehicle or self.info.vehicle}/**"
+        self.graph = graph or vehicle_graph(vehicle or self.info.vehicle)
+        for sub in ("swerve/**", "tf/*/*"):
+            self._attach_keys(session, self._prefix(self.graph) + sub)
+
+    @staticmethod
+    def _prefix(graph: Any) -> str:
+        namespace = graph.namespace.strip("/")
+        return f"{graph.domain}/{namespace}/" if namespace else f"{graph.domain}/"
+
+    def _attach_keys(self, session: Any, key_expr: str) -> None:
+        import zenoh
+
+        from bridge.ros2.swerve import stamp_of
+        from bridge.ros2.types import known_type_of_key
+
         done = threading.Event()
-        subscription = subscribe_raw(session, namespace, self.record_payload, done.set)
+
+        def on_sample(sample: Any) -> None:
+            known = known_type_of_key(str(sample.key_expr))
+            if known is None:
+                return
+            topic, ros_type = known
+            payload = sample.payload.to_bytes()
+            self.record_ros2(topic, ros_type, payload, stamp_of(ros_type, payload))
+
+        subscription = session.declare_subscriber(
+            key_expr, zenoh.handlers.Callback(on_sample, done.set)
+        )
         self._subscriptions.append((subscription, done))
 
     # -- writer thread -----------------------------------------------------------------
@@ -346,21 +395,17 @@ class Recorder:
         return mavlink_channel(self._dialect)
 
     def _handle(self, kind: int, key: str, payload: Any, log_time: int | None, wall: int) -> None:
-        if kind in (_ZENOH, _MESSAGE):  # the hot path
-            data = payload if kind == _ZENOH else payload.to_json()
-            t = log_time if log_time is not None else self._payload_stamp(data)
-            self._last_log_time = t
-            if t > self._newest.get(key, -1):
-                self._newest[key] = t
-            self._write(key, zenoh_channel, data, t, wall)
-            if self._deriver is not None:
-                suffix = self._suffixes.get(key)
-                if suffix is None:
-                    suffix = self._suffixes[key] = split_key(key)[1]
-                self._write_visuals(self._deriver.on_message(suffix, data, t), t, wall)
-        elif kind == _ROS2:
+        if kind == _MESSAGE:
+            for topic, sample in self._as_ros2(key, payload):
+                self._handle(_ROS2, topic, sample, log_time, wall)
+        elif kind == _ROS2:  # the hot path
             ros_type, data = payload
-            self._write(key, lambda topic: ros2_channel(topic, ros_type), data, log_time or 0, wall)
+            t = log_time or 0
+            if t > self._newest.get(ros_type, -1):
+                self._newest[ros_type] = t
+            self._write(key, self._ros2_spec(ros_type), data, t, wall)
+            if self._deriver is not None and ros_type in _VISUAL_TYPES:
+                self._write_visuals(self._deriver.on_ros2(ros_type, data, t), t, wall)
         elif kind == _MAVLINK:
             self._write(key, self._mavlink_spec, payload, log_time or 0, wall)
         elif kind == _SCENARIO:
@@ -373,14 +418,36 @@ class Recorder:
             for sink in self._sinks:
                 sink.write_metadata(key, payload)
 
-    def _payload_stamp(self, data: bytes) -> int:
-        try:
-            body = json.loads(data)
-            if "timestamp" in body:
-                return int(body["timestamp"]) * 1000
-            return round(float(body["stamp"]) * 1e9)
-        except (ValueError, KeyError, TypeError):
-            return self._last_log_time
+    def _ros2_spec(self, ros_type: str) -> Callable[[str], ChannelSpec]:
+        spec = self._specs.get(ros_type)
+        if spec is None:
+            spec = self._specs[ros_type] = lambda topic: ros2_channel(topic, ros_type)
+        return spec
+
+    def _as_ros2(self, suffix: str, message: Any) -> list[tuple[str, tuple[str, bytes]]]:
+        """[(topic, (type, CDR))] of a typed message: swerve's own types as on the wire (a
+        scan with its `/tf` pose), the PX4-like ones as the px4_msgs they stand for."""
+        from bridge.ros2 import swervecdr
+        from bridge.ros2.swerve import WIRES
+
+        g = self.graph
+        wire = WIRES.get(suffix)
+        if wire is not None:
+            return [(g.topic_name(wire.topic), (wire.topic.type, wire.encode(message)))]
+        if suffix == SCAN:  # the sensor is centred on the heading
+            yaw = float(message.angles[[0, -1]].mean()) if len(message.angles) else 0.0
+            body = swervecdr.body_frame(g.namespace)
+            x, y = message.origin
+            tf = swervecdr.encode_pose_tf(message.stamp, x, y, 0.0, yaw, child=body)
+            scan = swervecdr.encode_scan(message, yaw, body)
+            return [
+                (g.topic_name(ros_topics.TF), (ros_topics.TF.type, tf)),
+                (g.topic_name(ros_topics.SCAN), (ros_topics.SCAN.type, scan)),
+            ]
+        topic = _PX4_TOPICS.get(suffix)
+        if topic is None:
+            raise SwerveError(f"recorder: no ROS 2 topic for {suffix!r}")
+        return [(g.topic_name(topic), (topic.type, _px4_cdr(message, topic.type)))]
 
     def _write_visuals(self, visuals: list[tuple[str, bytes]], t: int, wall: int) -> None:
         for topic, data in visuals:
@@ -388,7 +455,9 @@ class Recorder:
 
     def _declare_design_channels(self) -> None:
         """Every DESIGN.md channel exists from the start, even if nothing is ever sent on it."""
-        declare = [(f"swerve/{self.info.vehicle}/{suffix}", zenoh_channel) for suffix in TOPICS]
+        declare = [
+            (self.graph.topic_name(t), self._ros2_spec(t.type)) for t in ros_topics.SWERVE_TOPICS
+        ]
         declare += [(MAVLINK_TOPIC, self._mavlink_spec), (SCENARIO_TOPIC, _scenario_spec)]
         for topic, spec_for in declare:
             spec = spec_for(topic)

@@ -1,4 +1,4 @@
-"""Zenoh sessions and typed publishers/subscribers for the `swerve/<vehicle>/...` keys.
+"""Zenoh sessions, and typed publishers/subscribers of swerve's ROS 2 topics.
 
 The embedded default needs no infrastructure: peer mode on loopback, explicit listen/connect
 endpoints, no multicast scouting, no router. One process per vehicle (the SITL, or the bridge
@@ -6,8 +6,8 @@ on a real vehicle) listens on the vehicle's well-known endpoint; the others conn
 listen on an ephemeral loopback port, and gossip over that first link meshes them, so every
 pair talks directly. For several machines, pass a `zenohd` router endpoint instead.
 
-Each put carries the message's simulation time (ns, int64 little-endian) as the Zenoh
-attachment, so a recorder can timestamp a payload without decoding it.
+Perception, truth and plans travel as ROS 2 topics in rmw_zenoh form (`bridge.ros2.swerve`);
+the `swerve/<vehicle>/...` keys (`vehicle_key`) remain for the mission queries and results.
 """
 
 from __future__ import annotations
@@ -23,8 +23,7 @@ from typing import Any, Generic, TypeVar
 import zenoh
 
 from bridge.errors import SwerveError
-from bridge.schemas.codec import SchemaDecodeError
-from bridge.schemas.registry import message_type, stamp_ns
+from bridge.schemas.registry import message_type
 
 T = TypeVar("T")
 
@@ -173,12 +172,9 @@ def open_session(config: SessionConfig | None = None) -> zenoh.Session:
         raise SwerveError(f"zenoh: {where}: cannot open session, {_short(exc)}") from None
 
 
-def _stamp_attachment(message: Any) -> bytes:
-    return stamp_ns(message).to_bytes(8, "little", signed=True)
-
-
 def attachment_stamp(sample: zenoh.Sample) -> int | None:
-    """The simulation time (ns) a swerve publisher attached, if any."""
+    """The simulation time (ns) an 8-byte attachment carries, if any (the JSON keys of
+    missions and results)."""
     attachment = sample.attachment
     if attachment is None:
         return None
@@ -186,32 +182,55 @@ def attachment_stamp(sample: zenoh.Sample) -> int | None:
     return int.from_bytes(raw, "little", signed=True) if len(raw) == 8 else None
 
 
+def _node(session: zenoh.Session, graph: Any, role: str) -> Any:
+    from bridge.ros2.rmw import RosNode
+
+    return RosNode(session, graph, f"swerve_{role.replace('/', '_')}")
+
+
 class TypedPublisher(Generic[T]):
-    """Publishes one message type on one key, with its stamp attached."""
+    """Publishes one swerve message type on its ROS 2 topic (`bridge.ros2.swerve`), from a
+    node of its own unless given one."""
 
-    def __init__(self, session: zenoh.Session, vehicle: str, suffix: str) -> None:
-        self.key = vehicle_key(vehicle, suffix)
+    def __init__(
+        self, session: zenoh.Session, vehicle: Any, suffix: str, *, node: Any = None
+    ) -> None:
+        from bridge.ros2.swerve import SwervePublisher, vehicle_graph
+
         self.type: type[T] = message_type(suffix)
-        self._publisher = session.declare_publisher(self.key)
+        self._own = node is None
+        self._node = node if node is not None else _node(session, vehicle_graph(vehicle), suffix)
+        self._publisher = SwervePublisher(self._node, suffix)
+        self.key = self._publisher.key
 
-    def put(self, message: T) -> None:
+    @property
+    def node(self) -> Any:
+        """The ROS 2 node it publishes from (`bridge.ros2.rmw.RosNode`)."""
+        return self._node
+
+    def put(self, message: T) -> bytes:
+        """Publish; returns the CDR bytes that went out."""
         if not isinstance(message, self.type):
             raise TypeError(f"{self.key} carries {self.type.__name__}, got {type(message)}")
-        self._publisher.put(message.to_json(), attachment=_stamp_attachment(message))  # type: ignore[attr-defined]
+        return self._publisher.put(message)
 
     def matched(self) -> bool:
         """True once at least one subscriber is reachable (first puts before that are lost)."""
-        return bool(self._publisher.matching_status.matching)
+        return self._publisher.matched()
 
     def close(self) -> None:
-        self._publisher.undeclare()
+        self._publisher.close()
+        if self._own:
+            self._node.close()
 
 
 class TypedSubscriber(Generic[T]):
-    """Decodes one key's payloads into its message type and hands them to `callback`.
+    """Decodes one swerve topic's samples into its message type and hands them to `callback`.
 
-    The callback runs on a Zenoh thread. Payloads that do not decode are counted in
-    `decode_errors` rather than raised there, where no one would see them.
+    The callback runs on a Zenoh thread. Samples that do not decode (another type, a
+    truncated payload) are counted in `decode_errors` rather than raised there, where no one
+    would see them. A scan arrives as a LaserScan and its `/tf` pose, handed over as one
+    `Scan` once both came.
 
     By default zenoh-python hands each sample from its network thread to a Python thread of
     the subscriber's own, which costs a thread wake-up per sample. `direct=True` runs the
@@ -222,37 +241,35 @@ class TypedSubscriber(Generic[T]):
     def __init__(
         self,
         session: zenoh.Session,
-        vehicle: str,
+        vehicle: Any,
         suffix: str,
         callback: Callable[[T], None],
         *,
         direct: bool = False,
+        node: Any = None,
     ) -> None:
-        self.key = vehicle_key(vehicle, suffix)
-        self.type: type[T] = message_type(suffix)
-        self.decode_errors = 0
-        self._callback = callback
-        handler: Any = self._on_sample
-        if direct:
-            handler = zenoh.handlers.Callback(self._on_sample, indirect=False)
-        self._subscriber = session.declare_subscriber(self.key, handler)
+        from bridge.ros2.swerve import subscription, vehicle_graph
 
-    def _on_sample(self, sample: zenoh.Sample) -> None:
-        try:
-            message = self.type.from_json(sample.payload.to_bytes())  # type: ignore[attr-defined]
-        except SchemaDecodeError:
-            self.decode_errors += 1
-            return
-        self._callback(message)
+        self.type: type[T] = message_type(suffix)
+        self._own = node is None
+        self._node = node if node is not None else _node(session, vehicle_graph(vehicle), suffix)
+        self._subscription = subscription(self._node, suffix, callback, direct=direct)
+
+    @property
+    def decode_errors(self) -> int:
+        drops = self._subscription.drops
+        return drops if isinstance(drops, int) else drops.count
 
     def close(self) -> None:
-        self._subscriber.undeclare()
+        self._subscription.close()
+        if self._own:
+            self._node.close()
 
 
 class Latest(Generic[T]):
-    """The most recent message on a key, for loops that poll at their own rate."""
+    """The most recent message on a topic, for loops that poll at their own rate."""
 
-    def __init__(self, session: zenoh.Session, vehicle: str, suffix: str) -> None:
+    def __init__(self, session: zenoh.Session, vehicle: Any, suffix: str) -> None:
         self._lock = threading.Condition()
         self._value: T | None = None
         self.count = 0

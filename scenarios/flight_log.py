@@ -302,14 +302,16 @@ def load_flight(path: str | Path, *, scans: bool = False) -> FlightLog:
             }
             ros = _ros2_keys(vehicle)
             present = {c.topic for c in summary.channels.values()}
-            for needed in (SCENARIO_TOPIC, keys[TRUTH]):
-                if needed not in present:
-                    raise _fail(path, f"channels: missing {needed}")
+            if SCENARIO_TOPIC not in present:
+                raise _fail(path, f"channels: missing {SCENARIO_TOPIC}")
+            if keys[TRUTH] not in present and ros[TRUTH] not in present:
+                raise _fail(path, f"channels: missing {ros[TRUTH]}")
             counts = _message_counts(summary)
             topics = [SCENARIO_TOPIC, *(k for k in keys.values() if counts.get(k, 0))]
-            topics += [k for k in ros.values() if counts.get(k, 0)]
-            if not scans and keys[SCAN] in topics:
-                topics.remove(keys[SCAN])
+            cdr = {c.topic for c in summary.channels.values() if c.message_encoding == "cdr"}
+            topics += [k for k in ros.values() if counts.get(k, 0) and k in cdr]
+            if not scans:
+                topics = [t for t in topics if t not in (keys[SCAN], ros[SCAN], ros[TF])]
             status = counts.get(keys[VEHICLE_STATUS]) or counts.get(ros[VEHICLE_STATUS])
             setpoint = counts.get(keys[TRAJECTORY_SETPOINT]) or counts.get(ros[TRAJECTORY_SETPOINT])
             if not (status and setpoint):
@@ -327,9 +329,12 @@ def load_flight(path: str | Path, *, scans: bool = False) -> FlightLog:
     return _assemble(path, metadata, keys, records)
 
 
+TF = "tf"  # the scans' poses, beside the suffixes of `bridge.schemas.registry`
+
+
 def _ros2_keys(vehicle: str) -> dict[str, str]:
-    """The channels of PX4's ROS 2 topics (CDR) in a flight over them, by the JSON key's
-    suffix they stand in for."""
+    """The channels of the ROS 2 topics (CDR) of a flight log, by the JSON key's suffix they
+    stand in for: PX4's /fmu topics and swerve's own /swerve ones."""
     from bridge.ros2 import topics
     from bridge.ros2.topics import Graph, instance_namespace
 
@@ -338,32 +343,63 @@ def _ros2_keys(vehicle: str) -> dict[str, str]:
     except (ValueError, SwerveError):
         graph = Graph()
     return {
-        VEHICLE_STATUS: graph.topic_name(topics.VEHICLE_STATUS),
-        TRAJECTORY_SETPOINT: graph.topic_name(topics.TRAJECTORY_SETPOINT),
-        VEHICLE_ODOMETRY: graph.topic_name(topics.VEHICLE_ODOMETRY),
+        suffix: graph.topic_name(topic)
+        for suffix, topic in (
+            (VEHICLE_STATUS, topics.VEHICLE_STATUS),
+            (TRAJECTORY_SETPOINT, topics.TRAJECTORY_SETPOINT),
+            (VEHICLE_ODOMETRY, topics.VEHICLE_ODOMETRY),
+            (TRUTH, topics.TRUTH),
+            (PLAN, topics.PLAN),
+            (SCAN, topics.SCAN),
+            (TF, topics.TF),
+        )
     }
 
 
 def _from_ros2(path: Path, ros: dict[str, str], records: dict) -> None:
-    """Status, setpoints and odometry of a flight over PX4's ROS 2 topics, decoded from CDR
-    into the records the JSON channels would have given (in place)."""
-    from bridge.ros2 import topics
+    """The ROS 2 channels decoded from CDR: PX4's as px4_msgs, swerve's into the types the
+    JSON channels of older logs give (in place, under `("ros2", suffix)`)."""
+    from bridge.ros2 import swervecdr, topics
     from bridge.ros2.types import CdrDecodeError, decode
 
-    types = {
+    px4 = {
         VEHICLE_STATUS: topics.VEHICLE_STATUS.type,
         TRAJECTORY_SETPOINT: topics.TRAJECTORY_SETPOINT.type,
         VEHICLE_ODOMETRY: topics.VEHICLE_ODOMETRY.type,
+    }
+    own = {
+        TRUTH: swervecdr.decode_truth,
+        PLAN: swervecdr.decode_plan,
+        SCAN: swervecdr.decode_scan,
+        TF: swervecdr.decode_tf,
     }
     for suffix, topic in ros.items():
         rows = records.pop(topic, None)
         if not rows:
             continue
         try:
-            messages = [decode(data, types[suffix]) for _t, data in rows]
+            if suffix in px4:
+                messages = [decode(data, px4[suffix]) for _t, data in rows]
+            else:
+                messages = [own[suffix](data) for _t, data in rows]
         except CdrDecodeError as exc:
             raise _fail(path, f"{topic}: undecodable message ({exc})") from None
         records[("ros2", suffix)] = messages
+    lasers = records.pop(("ros2", SCAN), [])
+    if lasers:
+        records[("ros2", SCAN)] = _placed_scans(lasers, records.pop(("ros2", TF), []))
+
+
+def _placed_scans(lasers: list, transforms: list) -> list[Scan]:
+    """Each LaserScan in the map frame, at the map -> body pose of its own stamp."""
+    from bridge.ros2.swervecdr import MAP_FRAME
+
+    poses = {t.stamp_ns: t for batch in transforms for t in batch if t.parent == MAP_FRAME}
+    return [
+        laser.in_pose(pose.x, pose.y, pose.yaw)
+        for laser in lasers
+        if (pose := poses.get(laser.stamp_ns)) is not None
+    ]
 
 
 def _ros2_vectors(messages: list, field: str) -> tuple[np.ndarray, np.ndarray]:
@@ -380,9 +416,11 @@ def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -
     except ValueError:
         raise _fail(path, f"{SCENARIO_TOPIC}: not JSON") from None
     scenario = parse_scenario(scenario_data, f"{path}:{SCENARIO_TOPIC}")
-    truths: list[SimTruth] = _decode(path, keys[TRUTH], SimTruth, records.get(keys[TRUTH], []))
+    truths: list[SimTruth] = records.get(("ros2", TRUTH)) or _decode(
+        path, keys[TRUTH], SimTruth, records.get(keys[TRUTH], [])
+    )
     if not truths:
-        raise _fail(path, f"channels: {keys[TRUTH]} has no message (no ground truth to score)")
+        raise _fail(path, "channels: the truth has no message (no ground truth to score)")
     n = max(len(tr.obstacle_radii) for tr in truths)
     obstacles = np.full((len(truths), n, 2), np.nan)
     radii = np.zeros(n)
@@ -419,8 +457,12 @@ def _assemble(path: Path, metadata: dict, keys: dict[str, str], records: dict) -
         odom_t, odom_ned = _ros2_vectors(records[("ros2", VEHICLE_ODOMETRY)], "position")
     else:
         odom_t, odom_ned = _stamped_vectors(path, keys[VEHICLE_ODOMETRY], records, "position")
-    plans: list[Plan] = _decode(path, keys[PLAN], Plan, records.get(keys[PLAN], []))
-    sweeps: list[Scan] = _decode(path, keys[SCAN], Scan, records.get(keys[SCAN], []))
+    plans: list[Plan] = records.get(("ros2", PLAN)) or _decode(
+        path, keys[PLAN], Plan, records.get(keys[PLAN], [])
+    )
+    sweeps: list[Scan] = records.get(("ros2", SCAN)) or _decode(
+        path, keys[SCAN], Scan, records.get(keys[SCAN], [])
+    )
     return FlightLog(
         path=path,
         scenario=scenario,

@@ -142,10 +142,10 @@ def _run(
         from sitl.perception_pub import PerceptionService
         from sitl.ros2_interface import Ros2Interface
 
-        perception = PerceptionService(node, args.instance, args.zenoh, args.router)
+        perception = PerceptionService(node, args.instance, args.zenoh, args.router, graph)
         if not args.no_fmu:
             fmu = Ros2Interface(node, perception.session, graph)
-        recorder = _start_recorder(args, node, scenario, perception.session)
+        recorder = _start_recorder(args, node, scenario, perception.session, graph)
         store = node.autopilot.params
         for name, value in params.items():
             if name not in store:
@@ -170,7 +170,7 @@ def _run(
     return 0
 
 
-def _start_recorder(args: argparse.Namespace, node, scenario, session):
+def _start_recorder(args: argparse.Namespace, node, scenario, session, graph):
     """`--record` / `--foxglove`: the SITL's own MAVLink traffic plus every Zenoh key."""
     from bridge.mavlink import split_frames
     from bridge.recorder import RecordingInfo, recorder_from_args
@@ -182,7 +182,7 @@ def _start_recorder(args: argparse.Namespace, node, scenario, session):
     if recorder is None:
         return None
     recorder.record_scenario(scenario_to_dict(scenario))
-    recorder.attach_zenoh(session, vehicle)
+    recorder.attach_zenoh(session, vehicle, graph)
     api = node.links[0]
 
     def tap(datagram: bytes, _outgoing: bool) -> None:

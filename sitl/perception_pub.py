@@ -5,8 +5,11 @@ each sensor instant becomes one frame, stamped with simulation time (the same cl
 autopilot's `time_boot_ms`, which is what lets `swerve fly` pair frames with telemetry and
 answer lockstep steps):
 
-- `swerve/<v>/perception/scan` and `.../perception/detections` (what a sensor driver gives),
-- `swerve/<v>/sim/truth` (vehicle, every obstacle, contacts that began since the last one).
+- `/swerve/perception/scan` (sensor_msgs/LaserScan, with its pose on `/tf`) and
+  `/swerve/perception/detections` (what a sensor driver gives),
+- `/swerve/sim/truth` (vehicle, every obstacle, contacts that began since the last one),
+
+ROS 2 topics in rmw_zenoh form in the vehicle's namespace (`bridge.ros2.swerve`).
 
 Frames go out at the sensor rate (every `run.dt`). `swerve/<v>/sim/reset` is a queryable
 that takes a scenario (YAML or JSON, as `scenario_to_dict` writes it) and resets the world,
@@ -25,14 +28,18 @@ from typing import Any
 import numpy as np
 
 from bridge.errors import SwerveError
+from bridge.ros2.rmw import RosNode
+from bridge.ros2.swerve import ScanPublisher, SwervePublisher, vehicle_graph
+from bridge.ros2.topics import Graph
 from bridge.scenario import Scenario, scenario_from_json, scenario_to_json
 from bridge.schemas.perception import Detections, Scan
-from bridge.schemas.registry import DETECTIONS, SCAN, TRUTH
+from bridge.schemas.registry import DETECTIONS, TRUTH
 from bridge.schemas.truth import CollisionEvent, SimTruth, VehicleTruth
-from bridge.zenoh import TypedPublisher, vehicle_key
+from bridge.zenoh import vehicle_key
 from sitl.sensor import RaySensor
 from sitl.world import World
 
+NODE_NAME = "swerve_perception"
 RESET_KEY = "sim/reset"
 REMIND_PERIOD = 0.1  # wall s without a new frame before the last one is sent again
 RESET_WAIT_S = 5.0  # wall s a reset query waits for the loop thread to take it
@@ -153,12 +160,15 @@ class PerceptionPublisher:
     vehicle's pose (`--follow`). Both end in `publish`.
     """
 
-    def __init__(self, session: Any, vehicle: str, scenario: Scenario) -> None:
+    def __init__(
+        self, session: Any, vehicle: str, scenario: Scenario, graph: Graph | None = None
+    ) -> None:
         self.vehicle = vehicle
         self._session = session
-        self._scan = TypedPublisher[Scan](session, vehicle, SCAN)
-        self._detections = TypedPublisher[Detections](session, vehicle, DETECTIONS)
-        self._truth = TypedPublisher[SimTruth](session, vehicle, TRUTH)
+        self.node = RosNode(session, graph or vehicle_graph(vehicle), NODE_NAME)
+        self._scan = ScanPublisher(self.node)
+        self._detections = SwervePublisher(self.node, DETECTIONS)
+        self._truth = SwervePublisher(self.node, TRUTH)
         self._queryable = None
         self.frames = 0
         self.reset(scenario)
@@ -182,22 +192,23 @@ class PerceptionPublisher:
         frame = self._last_frame
         if frame is None or time.monotonic() - self._last_put < quiet:
             return False
-        for publisher, message in ((self._detections, frame.detections), (self._scan, frame.scan)):
-            if publisher.matched():
-                publisher.put(message)  # type: ignore[attr-defined]
+        self._put_perception(frame)
         self._last_put = time.monotonic()
         return True
+
+    def _put_perception(self, frame: Frame) -> None:
+        if self._detections.matched():  # encoding is most of the cost: only for listeners
+            self._detections.put(frame.detections)
+        if self._scan.matched():
+            vehicle = frame.truth.vehicle
+            self._scan.put(frame.scan, vehicle.yaw, vehicle.altitude)
 
     def publish(self, frame: Frame) -> None:
         # Truth first: by the time a subscriber holds the whole perception frame, the truth of
         # that instant is already out (the recorder and the batch runner rely on it).
-        for publisher, message in (
-            (self._truth, frame.truth),
-            (self._detections, frame.detections),
-            (self._scan, frame.scan),
-        ):
-            if publisher.matched():  # encoding is most of the cost: only for listeners
-                publisher.put(message)  # type: ignore[attr-defined]
+        if self._truth.matched():
+            self._truth.put(frame.truth)
+        self._put_perception(frame)
         self.frames += 1
         self._last_frame, self._last_put = frame, time.monotonic()
 
@@ -262,6 +273,7 @@ class PerceptionPublisher:
             publisher.close()
         if self._queryable is not None:
             self._queryable.undeclare()
+        self.node.close()
 
 
 def parse_reset_payload(payload: bytes) -> Scenario:
@@ -298,7 +310,9 @@ def request_reset(session: Any, vehicle: str, scenario: Scenario, timeout: float
     raise SwerveError(f"sim/reset: {key}: no simulator answered within {timeout:g} s")
 
 
-def attach_to_node(node: Any, session: Any, vehicle: str) -> PerceptionPublisher:
+def attach_to_node(
+    node: Any, session: Any, vehicle: str, graph: Graph | None = None
+) -> PerceptionPublisher:
     """Publish a running `SitlNode`'s perception and truth, and serve its `sim/reset`.
 
     The reset runs on the node's loop thread (`call_soon`); the query is answered once it
@@ -306,7 +320,7 @@ def attach_to_node(node: Any, session: Any, vehicle: str) -> PerceptionPublisher
     """
 
     sim = node.sim
-    publisher = PerceptionPublisher(session, vehicle, sim.scenario)
+    publisher = PerceptionPublisher(session, vehicle, sim.scenario, graph)
     node.add_step_listener(lambda info: publisher.on_step_info(info, sim.world, sim.sensor))
 
     def reset(scenario: Scenario) -> None:
@@ -339,13 +353,20 @@ def attach_to_node(node: Any, session: Any, vehicle: str) -> PerceptionPublisher
 class PerceptionService:
     """The Zenoh side of `swerve sitl`: hub session + publisher; `close()` undoes both."""
 
-    def __init__(self, node: Any, instance: int, endpoint: str | None, router: str | None):
+    def __init__(
+        self,
+        node: Any,
+        instance: int,
+        endpoint: str | None,
+        router: str | None,
+        graph: Graph | None = None,
+    ):
         from bridge.zenoh import SessionConfig, default_endpoint, open_session, vehicle_name
 
         listen = endpoint or default_endpoint(instance)
         self.session = open_session(SessionConfig(listen=(listen,), router=router))
         self.endpoint = router or listen
-        self.publisher = attach_to_node(node, self.session, vehicle_name(instance))
+        self.publisher = attach_to_node(node, self.session, vehicle_name(instance), graph)
         self._stop = threading.Event()
         self._reminder = threading.Thread(target=self._remind, name="perception-remind")
         self._reminder.daemon = True

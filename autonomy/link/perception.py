@@ -1,4 +1,5 @@
-"""The sensor feed: scan + detections from `swerve/<v>/perception/...` on Zenoh.
+"""The sensor feed: scan + detections from `/swerve/perception/...` on Zenoh (ROS 2 topics
+in the vehicle's namespace; a scan is its LaserScan placed at its `/tf` pose).
 
 A sensor driver publishes both for the same instant with the same stamp (on the autopilot's
 clock, so the node can pair them with telemetry). Zenoh delivers on its own threads; the node
@@ -40,8 +41,9 @@ class PerceptionFeed:
         self._wake = WakePipe()
         self._ready: Callable[[Perception], bool] | None = None
 
-    def subscribe(self, session, vehicle: str) -> list:
-        """Declare the two subscribers on `session`; the caller keeps the handles alive."""
+    def subscribe(self, session, vehicle) -> list:
+        """Declare the subscribers on `session` for `vehicle` (`v<I>` or its ROS 2 graph);
+        the caller keeps the handles alive."""
         from bridge.zenoh import TypedSubscriber
 
         return [

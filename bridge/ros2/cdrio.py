@@ -13,6 +13,8 @@ import struct
 
 import numpy as np
 
+from bridge.ros2.types import CdrDecodeError
+
 HEADER = b"\x00\x01\x00\x00"  # CDR_LE, options 0
 _U32 = struct.Struct("<I")
 _TIME = struct.Struct("<iI")
@@ -21,7 +23,7 @@ _F64 = np.dtype("<f8")
 MAX_SEQUENCE = 1 << 20  # elements: anything longer in a swerve message is not a real sample
 
 
-class CdrError(ValueError):
+class CdrError(CdrDecodeError):
     """A payload that does not hold the expected layout."""
 
 
@@ -67,6 +69,13 @@ class Writer:
         if len(rows):
             self.align(8)
             self.buf += np.ascontiguousarray(rows, _F64).tobytes()
+
+    def f64_flat(self, values: list[float], width: int) -> None:
+        """The same from a flat Python list (faster than NumPy for a handful of rows)."""
+        self.u32(len(values) // width)
+        if values:
+            self.align(8)
+            self.buf += struct.pack(f"<{len(values)}d", *values)
 
     def bytes(self) -> bytes:
         return bytes(self.buf)
@@ -132,6 +141,13 @@ class Reader:
             self.align(8)
         start = self._take(8 * width * n)
         return np.frombuffer(self.data, _F64, n * width, start).reshape(n, width)
+
+    def f64_flat(self, width: int) -> tuple[float, ...]:
+        n = self.count()
+        if n:
+            self.align(8)
+        start = self._take(8 * width * n)
+        return struct.unpack_from(f"<{width * n}d", self.data, start)
 
     def end(self) -> None:
         """CDR pads a sample to 4 bytes at most: anything more is not this type."""

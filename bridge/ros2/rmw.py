@@ -201,7 +201,7 @@ class RosSubscription:
             return
         payload = sample.payload.to_bytes()
         try:
-            message = decode(payload, self.topic.type)
+            message = self.decode(payload)
         except CdrDecodeError as exc:
             self.drops.drop(f"{len(payload)} bytes: {exc}")
             return
@@ -212,6 +212,10 @@ class RosSubscription:
             self._callback(message)
         except Exception as exc:  # a bad value in a well-formed sample must not kill the thread
             self.drops.drop(f"rejected: {type(exc).__name__}: {exc}")
+
+    def decode(self, payload: bytes) -> Any:
+        """The message of one payload (a subclass may decode into its own types)."""
+        return decode(payload, self.topic.type)
 
     def close(self) -> None:
         if self._token is not None:

@@ -127,12 +127,24 @@ def encode_pose_tf(
     child: str = BODY_FRAME,
 ) -> bytes:
     """A TFMessage with one transform: `child` at (x, y, z) in `parent`, turned `yaw` about z."""
+    q = (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+    return encode_transform(stamp_ns(stamp), parent, child, (x, y, z), q)
+
+
+def encode_transform(
+    ns: int,
+    parent: str,
+    child: str,
+    translation: tuple[float, float, float],
+    rotation: tuple[float, float, float, float],
+) -> bytes:
+    """A TFMessage with one transform (rotation as the quaternion x, y, z, w)."""
     w = Writer()
     w.u32(1)
-    w.time(stamp_ns(stamp))
+    w.time(ns)
     w.string(parent)
     w.string(child)
-    w.pack(_TRANSFORM, 8, x, y, z, 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+    w.pack(_TRANSFORM, 8, *translation, *rotation)
     return w.bytes()
 
 
@@ -155,17 +167,16 @@ def decode_tf(payload: bytes) -> list[Transform]:
 def encode_detections(detections: Detections) -> bytes:
     w = Writer()
     w.time(stamp_ns(detections.stamp))
-    rows = [(d.position[0], d.position[1], d.radius) for d in detections.items]
-    w.f64_rows(np.array(rows, np.float64).reshape(-1, 3))
+    w.f64_flat([v for d in detections.items for v in (*d.position, d.radius)], 3)
     return w.bytes()
 
 
 def decode_detections(payload: bytes) -> Detections:
     r = Reader(payload)
     stamp = r.time_ns()
-    rows = r.f64_rows(3).tolist()
+    v = r.f64_flat(3)
     r.end()
-    items = tuple(Detection((x, y), radius) for x, y, radius in rows)
+    items = tuple(Detection((v[i], v[i + 1]), v[i + 2]) for i in range(0, len(v), 3))
     return Detections(stamp / 1e9, items)
 
 

@@ -92,7 +92,7 @@ def test_truth_that_never_comes_gives_up_after_the_timeout(link, tmp_path: Path)
     recorder, publisher = _recording(tmp_path / "short.mcap", link)
     publisher.put(_truth(0.1))
     deadline = time.monotonic() + 10.0
-    while recorder.newest(f"swerve/{VEHICLE}/{TRUTH}") is None and time.monotonic() < deadline:
+    while recorder.newest_truth() is None and time.monotonic() < deadline:
         time.sleep(0.01)
     began = time.monotonic()
     assert not await_truth(recorder, VEHICLE, until=3.0, timeout=0.3)

@@ -27,6 +27,7 @@ from bridge.foxglove import (
     visual_channel,
 )
 from bridge.recorder import Recorder, RecordingInfo
+from bridge.ros2.swervecdr import decode_tf, decode_truth
 from bridge.schemas import Plan, SimTruth, TrackedObstacles, VehicleTruth
 from bridge.schemas.registry import PLAN, TRUTH
 
@@ -45,11 +46,13 @@ def has_double(data: bytes, value: float) -> bool:
 
 
 def test_visual_channels_use_the_sdk_schemas() -> None:
-    for topic in VISUAL_TOPICS:
+    for topic in set(VISUAL_TOPICS) - {TF_TOPIC}:
         spec = visual_channel(topic)
         assert spec.message_encoding == "protobuf" and spec.schema_encoding == "protobuf"
         assert spec.schema_name.startswith("foxglove.") and len(spec.schema_data) > 100
-    assert visual_channel(TF_TOPIC).schema_name == "foxglove.FrameTransform"
+    tf = visual_channel(TF_TOPIC)  # shared with the scans' own poses: ROS 2's
+    assert (tf.message_encoding, tf.schema_encoding) == ("cdr", "ros2msg")
+    assert tf.schema_name == "tf2_msgs/msg/TFMessage"
     assert visual_channel(POSE_TOPIC).schema_name == "foxglove.PoseInFrame"
     assert visual_channel(OBSTACLES_TOPIC).schema_name == "foxglove.SceneUpdate"
 
@@ -63,6 +66,9 @@ def test_truth_becomes_obstacles_vehicle_sensor_and_frames() -> None:
     assert has_double(visuals[OBSTACLES_TOPIC], 3.0)  # obstacle diameter 2 * 1.5
     assert has_double(visuals[POSE_TOPIC], 4.25) and has_double(visuals[POSE_TOPIC], -3.0)
     assert has_double(visuals[VEHICLE_TOPIC], 7.5)
+    (tf,) = decode_tf(visuals[TF_TOPIC])
+    assert (tf.parent, tf.child, tf.x, tf.y, tf.z) == ("map", "base_link", 4.25, 7.5, -3.0)
+    assert tf.yaw == pytest.approx(0.5) and tf.stamp_ns == 2_000_000_000
 
 
 def test_static_map_resent_once_per_simulated_second() -> None:
@@ -131,9 +137,10 @@ def test_live_server_serves_recorder_channels(tmp_path: Path) -> None:
             compression=None,
             open_timeout=5.0,
         ) as ws:
-            channels = _advertised(ws, {"swerve/v0/sim/truth", OBSTACLES_TOPIC})
-            truth_channel = channels["swerve/v0/sim/truth"]
-            assert truth_channel["schemaName"] == "swerve.SimTruth"
+            channels = _advertised(ws, {"/swerve/sim/truth", OBSTACLES_TOPIC})
+            truth_channel = channels["/swerve/sim/truth"]
+            assert truth_channel["schemaName"] == "swerve_msgs/msg/SimTruth"
+            assert truth_channel["encoding"] == "cdr"
             assert channels[OBSTACLES_TOPIC]["schemaName"] == "foxglove.SceneUpdate"
             assert "/mavlink" not in channels
             request = {"id": 7, "channelId": truth_channel["id"]}
@@ -144,7 +151,7 @@ def test_live_server_serves_recorder_channels(tmp_path: Path) -> None:
                 message = ws.recv(timeout=2.0)
                 if isinstance(message, bytes) and message[0] == 1:
                     subscription, log_time = struct.unpack_from("<IQ", message, 1)
-                    decoded = SimTruth.from_json(message[13:])
+                    decoded = decode_truth(message[13:])
             assert subscription == 7
             assert decoded is not None and log_time == round(decoded.stamp * 1e9)
     finally:

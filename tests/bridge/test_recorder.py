@@ -20,6 +20,8 @@ from bridge.channels import FORMAT_VERSION, MAVLINK_TOPIC, SCENARIO_TOPIC
 from bridge.errors import SwerveError
 from bridge.recorder import McapSink, Recorder, RecordingInfo
 from bridge.recover import recover
+from bridge.ros2.swervecdr import decode_truth
+from bridge.ros2.types import message_definition
 from bridge.scenario import parse_scenario, scenario_to_dict
 from bridge.schemas import TOPICS, SimTruth, VehicleTruth
 from bridge.schemas.registry import TRUTH
@@ -65,31 +67,48 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[bytes
     return path, frames, wall0, time.time_ns()
 
 
+# What each `bridge.schemas` suffix of the scripted flight is recorded as: a ROS 2 topic
+ROS2_CHANNELS = {
+    "perception/scan": ("/swerve/perception/scan", "sensor_msgs/msg/LaserScan"),
+    "perception/detections": ("/swerve/perception/detections", "swerve_msgs/msg/Detections"),
+    "sim/truth": ("/swerve/sim/truth", "swerve_msgs/msg/SimTruth"),
+    "autonomy/plan": ("/swerve/autonomy/plan", "swerve_msgs/msg/Plan"),
+    "fmu/out/vehicle_odometry": ("/fmu/out/vehicle_odometry", "px4_msgs/msg/VehicleOdometry"),
+    "fmu/out/vehicle_status": ("/fmu/out/vehicle_status_v1", "px4_msgs/msg/VehicleStatus"),
+    "fmu/in/trajectory_setpoint": (
+        "/fmu/in/trajectory_setpoint",
+        "px4_msgs/msg/TrajectorySetpoint",
+    ),
+    "fmu/in/vehicle_command": ("/fmu/in/vehicle_command", "px4_msgs/msg/VehicleCommand"),
+}
+
+
 def test_every_channel_with_its_schema(recorded: tuple) -> None:
     path, _frames, _w0, _w1 = recorded
     channels, _messages, _metadata = read_all(path)
-    for suffix, cls in TOPICS.items():
-        channel, schema = channels[f"swerve/v0/{suffix}"]
-        assert channel.message_encoding == "json"
-        assert schema.encoding == "jsonschema" and schema.name == cls.JSON_SCHEMA["title"]
-        assert json.loads(schema.data)["type"] == "object"
+    assert set(ROS2_CHANNELS) == set(TOPICS)
+    for topic, ros_type in [*ROS2_CHANNELS.values(), ("/tf", "tf2_msgs/msg/TFMessage")]:
+        channel, schema = channels[topic]
+        assert channel.message_encoding == "cdr"
+        assert schema.encoding == "ros2msg" and schema.name == ros_type
+        assert schema.data.decode() == message_definition(ros_type)
+    assert not any(topic.startswith("swerve/") for topic in channels)  # no JSON keys
     mav, mav_schema = channels[MAVLINK_TOPIC]
     assert mav_schema is None and mav.metadata["dialect"] == "common"
     assert channels[SCENARIO_TOPIC][1].name == "swerve.Scenario"
     for topic in ("/viz/obstacles", "/viz/vehicle", "/viz/sensor", "/viz/plan", "/viz/map"):
         assert channels[topic][1].name == "foxglove.SceneUpdate"
         assert channels[topic][1].encoding == "protobuf"
-    assert channels["/tf"][1].name == "foxglove.FrameTransform"
     assert channels["/viz/vehicle_pose"][1].name == "foxglove.PoseInFrame"
 
 
 def test_times_payloads_and_metadata(recorded: tuple) -> None:
     path, frames, wall0, wall1 = recorded
     _channels, messages, metadata = read_all(path)
-    truths = [m for topic, m in messages if topic == f"swerve/v0/{TRUTH}"]
+    truths = [m for topic, m in messages if topic == "/swerve/sim/truth"]
     assert len(truths) == 31  # 3 s at the 0.1 s sensor rate, both ends included
     for message in truths:
-        assert message.log_time == round(SimTruth.from_json(message.data).stamp * 1e9)
+        assert message.log_time == round(decode_truth(message.data).stamp * 1e9)
         assert wall0 <= message.publish_time <= wall1
     assert [m.data for topic, m in messages if topic == MAVLINK_TOPIC] == frames
     scenario = [m for topic, m in messages if topic == SCENARIO_TOPIC]
@@ -125,7 +144,7 @@ def test_full_queue_drops_and_reports_without_blocking(tmp_path: Path) -> None:
     stats = recorder.close()
     assert stats.dropped_total > 0
     assert stats.messages + stats.dropped_total == 100
-    assert "DROPPED" in stats.summary() and "swerve/v0/sim/truth" in stats.summary()
+    assert "DROPPED" in stats.summary() and "sim/truth" in stats.summary()
     _channels, messages, metadata = read_all(tmp_path / "slow.mcap")
     assert len(messages) == stats.messages
     assert json.loads(metadata["swerve.recorder"]["dropped"]) == stats.dropped
@@ -151,7 +170,7 @@ def test_records_zenoh_keys_with_attached_stamps(tmp_path: Path) -> None:
         recorder_session.close()
         hub.close()
     _channels, messages, _metadata = read_all(tmp_path / "z.mcap")
-    truths = [m for topic, m in messages if topic == "swerve/v7/sim/truth"]
+    truths = [m for topic, m in messages if topic == "/px4_7/swerve/sim/truth"]
     assert [m.log_time for m in truths] == [round(0.1 * i * 1e9) for i in range(20)]
 
 
@@ -187,7 +206,7 @@ def test_close_while_samples_stream_in_keeps_what_was_delivered(tmp_path: Path) 
             publisher.close()
             assert stats.dropped == {}, f"trial {trial}: {stats.summary()}"
             _channels, messages, _metadata = read_all(tmp_path / f"s{trial}.mcap")
-            assert sum(topic == "swerve/v7/sim/truth" for topic, _m in messages) > 0
+            assert sum(topic == "/px4_7/swerve/sim/truth" for topic, _m in messages) > 0
     finally:
         stop.set()
         recorder_session.close()
@@ -237,7 +256,7 @@ def test_sigkilled_recording_recovers_up_to_last_chunk(tmp_path: Path) -> None:
     result = recover(path, fixed)
     assert not result.complete and result.messages >= written
     _channels, messages, metadata = read_all(fixed)
-    xs = [SimTruth.from_json(m.data).vehicle.position[0] for _t, m in messages]
+    xs = [decode_truth(m.data).vehicle.position[0] for _t, m in messages]
     assert xs == list(range(len(xs)))  # contiguous from the start: complete chunks only
     assert metadata["swerve"]["format_version"] == str(FORMAT_VERSION)
 

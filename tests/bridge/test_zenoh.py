@@ -9,6 +9,10 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from bridge.errors import SwerveError
+from bridge.ros2 import topics
+from bridge.ros2.swerve import stamp_of
+from bridge.ros2.swervecdr import decode_truth, encode_truth
+from bridge.ros2.topics import Graph
 from bridge.schemas import SimTruth, VehicleCommand, VehicleTruth
 from bridge.schemas.registry import TRUTH
 from bridge.zenoh import (
@@ -18,8 +22,6 @@ from bridge.zenoh import (
     TypedSubscriber,
     open_session,
     parse_endpoint,
-    subscribe_raw,
-    vehicle_key,
 )
 
 HUB = "tcp/127.0.0.1:17401"
@@ -56,10 +58,15 @@ def sessions() -> Iterator[tuple]:
 
 
 def test_typed_pub_sub_between_spokes(sessions: tuple) -> None:
+    """The truth crosses as ROS 2 does it: rmw_zenoh key in the vehicle's namespace, CDR
+    payload (its header stamp the message's), rmw_zenoh's 33-byte attachment."""
     _hub, a, b = sessions
     latest: Latest[SimTruth] = Latest(b, "v3", TRUTH)
     raw: list[tuple[str, bytes, int | None]] = []
-    raw_sub = subscribe_raw(b, "swerve/v3/**", lambda k, p, s: raw.append((k, p, s)))
+    raw_sub = b.declare_subscriber(
+        "0/px4_3/swerve/**",
+        lambda s: raw.append((str(s.key_expr), s.payload.to_bytes(), len(s.attachment.to_bytes()))),
+    )
     publisher: TypedPublisher[SimTruth] = TypedPublisher(a, "v3", TRUTH)
     assert wait_until(publisher.matched)
     i = 0
@@ -70,9 +77,11 @@ def test_typed_pub_sub_between_spokes(sessions: tuple) -> None:
     got = latest.wait(timeout=2.0)
     assert isinstance(got, SimTruth) and got.obstacle_radii.tolist() == [1.0]
     assert wait_until(lambda: len(raw) > 0)
-    key, payload, stamp = raw[0]
-    assert key == vehicle_key("v3", TRUTH) == "swerve/v3/sim/truth"
-    assert stamp == round(SimTruth.from_json(payload).stamp * 1e9)
+    key, payload, attachment = raw[0]
+    assert key == Graph(0, "/px4_3").key(topics.TRUTH) == publisher.key
+    assert key.startswith("0/px4_3/swerve/sim/truth/swerve_msgs::msg::dds_::SimTruth_/RIHS01_")
+    assert decode_truth(payload).to_json() == truth(0.5).to_json()
+    assert stamp_of(topics.TRUTH.type, payload) == 500_000_000 and attachment == 33
     with pytest.raises(TypeError):
         publisher.put(VehicleCommand(timestamp=0, command=400))  # type: ignore[arg-type]
     raw_sub.undeclare()
@@ -84,12 +93,15 @@ def test_undecodable_payload_is_counted_not_raised(sessions: tuple) -> None:
     _hub, a, b = sessions
     got: list[SimTruth] = []
     sub: TypedSubscriber[SimTruth] = TypedSubscriber(b, "v4", TRUTH, got.append)
-    pub = a.declare_publisher("swerve/v4/sim/truth")
+    key = Graph(0, "/px4_4").key(topics.TRUTH)
+    pub = a.declare_publisher(key)
     assert wait_until(lambda: pub.matching_status.matching)
+    good = encode_truth(truth(1.0))
+    pub.put(good[:-9])  # truncated
     pub.put(b"{broken")
-    pub.put(truth(1.0).to_json())
+    pub.put(good)
     assert wait_until(lambda: len(got) == 1)
-    assert sub.decode_errors == 1
+    assert sub.decode_errors == 2
     sub.close()
     pub.undeclare()
 

@@ -17,7 +17,17 @@ import yaml
 from mcap.reader import make_reader
 from pymavlink.dialects.v20 import common as mavlink
 
-from bridge.schemas import TOPICS, SimTruth
+from bridge.ros2.swervecdr import decode_truth
+from bridge.ros2.topics import (
+    DETECTIONS,
+    PLAN,
+    PLAN_PATH,
+    SCAN,
+    SWERVE_TOPICS,
+    TF,
+    TRUTH,
+    Graph,
+)
 from scenarios.cli import main
 
 SWERVE = Path(sys.executable).parent / "swerve"
@@ -92,11 +102,15 @@ def test_every_channel_present_with_its_schema(flight: tuple[Path, dict]) -> Non
     summary, _messages = _read(flight[0])
     channels = {c.topic: c for c in summary.channels.values()}
     counts = summary.statistics.channel_message_counts
-    for suffix, cls in TOPICS.items():
-        channel = channels[f"swerve/v{INSTANCE}/{suffix}"]
-        assert summary.schemas[channel.schema_id].name == cls.JSON_SCHEMA["title"]
-    for suffix in ("sim/truth", "perception/scan", "perception/detections"):
-        assert counts[channels[f"swerve/v{INSTANCE}/{suffix}"].id] > 10
+    graph = Graph.for_instance(INSTANCE)
+    for topic in SWERVE_TOPICS:
+        channel = channels[graph.topic_name(topic)]
+        assert channel.message_encoding == "cdr"
+        schema = summary.schemas[channel.schema_id]
+        assert (schema.name, schema.encoding) == (topic.type, "ros2msg")
+    for topic in (TRUTH, SCAN, DETECTIONS, TF, PLAN, PLAN_PATH):
+        assert counts[channels[graph.topic_name(topic)].id] > 10, topic.name
+    assert not any(topic.startswith("swerve/") for topic in channels)  # no JSON keys
     assert channels["/mavlink"].metadata["dialect"]
     assert counts[channels["/mavlink"].id] > 100 and counts[channels["/scenario"].id] == 1
     assert counts[channels["/viz/obstacles"].id] > 10
@@ -121,9 +135,9 @@ def _independent(path: Path, goal_tolerance: float) -> tuple[float, float]:
                         other_mode_at = t
                     elif math.isinf(offboard):
                         offboard = accepted_at if accepted_at > other_mode_at else t
+    name = Graph.for_instance(INSTANCE).topic_name(TRUTH)
     truths = sorted(
-        (SimTruth.from_json(m.data) for t, m in messages if t == f"swerve/v{INSTANCE}/sim/truth"),
-        key=lambda tr: tr.stamp,
+        (decode_truth(m.data) for t, m in messages if t == name), key=lambda tr: tr.stamp
     )
     goal = np.array(SCENARIO["vehicle"]["goal"])
     inside, end = [], math.inf

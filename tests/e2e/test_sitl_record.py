@@ -1,4 +1,4 @@
-"""`swerve sitl --record`: the SITL's own MAVLink traffic, its Zenoh keys and the scenario."""
+"""`swerve sitl --record`: the SITL's own MAVLink traffic, its ROS 2 topics and the scenario."""
 
 from __future__ import annotations
 
@@ -29,9 +29,15 @@ def test_sitl_records_mavlink_truth_and_scenario(tmp_path):
 
     with path.open("rb") as handle:
         reader = make_reader(handle)
-        topics = {c.topic for c in reader.get_summary().channels.values()}
+        summary = reader.get_summary()
+        counts = {
+            c.topic: summary.statistics.channel_message_counts.get(c.id, 0)
+            for c in summary.channels.values()
+        }
         frames = [m.data for _, c, m in reader.iter_messages(topics=["/mavlink"])]
-    assert {"/mavlink", "/scenario", f"swerve/v{INSTANCE}/sim/truth"} <= topics
+    truth, scan = f"/px4_{INSTANCE}/swerve/sim/truth", f"/px4_{INSTANCE}/swerve/perception/scan"
+    assert {"/mavlink", "/scenario", truth, scan} <= set(counts)
+    assert counts[truth] > 10 and counts[scan] > 10
     parser = mavlink.MAVLink(None)
     kinds = {parser.decode(bytearray(f)).get_type() for f in frames[:400]}
     # Simulated 8 s at 4x: heartbeats and the 30 Hz position stream, one frame per record.

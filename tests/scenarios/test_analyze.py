@@ -243,11 +243,25 @@ def _as_format1(message: dict) -> dict:
     return message
 
 
-def test_reads_logs_of_format_1(success: tuple[Path, FlightTruth], tmp_path: Path) -> None:
+# A flight log of format 2 (perception, truth and plan as JSON on `swerve/v0/...` keys),
+# written by the recorder of the release before the logs became ROS 2 bags.
+JSON_LOG = Path(__file__).resolve().parents[1] / "fixtures" / "logs" / "json-format2.mcap"
+
+
+def test_reads_json_logs_of_format_2() -> None:
+    report = analyze_file(JSON_LOG)
+    assert report.outcome == "success" and report.outcome_time_s == pytest.approx(4.0)
+    assert report.path_length_m == pytest.approx(12.0, abs=1e-6)
+    assert report.min_clearance_m == pytest.approx(6.307, abs=1e-3)
+    flight = load_flight(JSON_LOG, scans=True)
+    assert len(flight.scan_t) > 30 and len(flight.plan_t) > 30 and len(flight.mode) > 0
+
+
+def test_reads_logs_of_format_1(tmp_path: Path) -> None:
     from mcap.reader import make_reader
 
     old = tmp_path / "format1.mcap"
-    with open(success[0], "rb") as src, open(old, "wb") as dst:
+    with open(JSON_LOG, "rb") as src, open(old, "wb") as dst:
         reader = make_reader(src)
         writer = Writer(dst)
         writer.start()
@@ -272,7 +286,7 @@ def test_reads_logs_of_format_1(success: tuple[Path, FlightTruth], tmp_path: Pat
                 metadata["format_version"] = "1"
             writer.add_metadata(record.name, metadata)
         writer.finish()
-    then, now = analyze_file(old), analyze_file(success[0])
+    then, now = analyze_file(old), analyze_file(JSON_LOG)
     assert then.outcome == now.outcome and then.path_length_m == now.path_length_m
     assert then.min_clearance_m == now.min_clearance_m
     assert then.planner_cycle_ms == now.planner_cycle_ms

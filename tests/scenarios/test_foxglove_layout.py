@@ -3,6 +3,7 @@ and its user script computes speed and clearance as `swerve analyze` does (run i
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -12,8 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from rosbags.typesys import Stores, get_typestore
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bridge"))
+from ros2_bag import types_from_embedded
 from synthetic_flight import FlightScript, fly
 
 from bridge.foxglove import VISUAL_TOPICS
@@ -27,11 +30,26 @@ from scenarios.foxglove_layout import (
     LEGACY_FLIGHT,
     LEGACY_TRUTH,
     SCRIPT_BODY,
+    TRUTH,
     layout,
     script_source,
 )
 
 SHIPPED = Path(__file__).resolve().parents[2] / "docs" / "foxglove-layout.json"
+JSON_LOG = Path(__file__).resolve().parents[1] / "fixtures" / "logs" / "json-format2.mcap"
+
+
+def _plain(message: object) -> object:
+    """A decoded ROS 2 message as the plain object a Foxglove user script receives."""
+    if dataclasses.is_dataclass(message):
+        return {
+            f.name: _plain(getattr(message, f.name))
+            for f in dataclasses.fields(message)
+            if not f.name.startswith("__")
+        }
+    if isinstance(message, list | tuple):
+        return [_plain(m) for m in message]
+    return message.tolist() if isinstance(message, np.ndarray) else message
 
 
 def test_shipped_file_is_the_generated_layout() -> None:
@@ -85,20 +103,19 @@ def test_user_script_gives_speed_clearance_and_yaw_of_the_truth(tmp_path: Path) 
     with Recorder.to_file(path, RecordingInfo(seed=3, planner="scripted")) as recorder:
         recorder.record_scenario(scenario_to_dict(sc))
         fly(sc, recorder.record, recorder.record_mavlink, FlightScript(speed=3.0))
+    # as Foxglove hands the script a ROS 2 message: the CDR decoded by its ros2msg schema
+    store = get_typestore(Stores.EMPTY)
     with path.open("rb") as f:
+        ros = []
+        for schema, _c, m in make_reader(f).iter_messages(topics=[TRUTH]):
+            if schema.name not in store.types:
+                store.register(types_from_embedded(schema.data.decode(), schema.name))
+            ros.append(_plain(store.deserialize_cdr(m.data, schema.name)))
+    # a log of the earlier JSON format (its truth on `swerve/v0/sim/truth`)
+    with JSON_LOG.open("rb") as f:
         payloads = [
             json.loads(m.data) for _s, _c, m in make_reader(f).iter_messages(topics=[LEGACY_TRUTH])
         ]
-    # the same truth as swerve_msgs/SimTruth lays it out (ROS 2 logs)
-    ros = [
-        {"x": p["vehicle"]["position"][0], "y": p["vehicle"]["position"][1],
-         "vx": p["vehicle"]["velocity"][0], "vy": p["vehicle"]["velocity"][1],
-         "yaw": p["vehicle"]["yaw"], "radius": p["vehicle"]["radius"],
-         "obstacles": p["obstacles"]}
-        for p in payloads
-    ]  # fmt: skip
-    script = tmp_path / "script.mjs"
-    script.write_text(script_source(LEGACY_TRUTH, LEGACY_FLIGHT))
     runner = tmp_path / "run.mjs"
     runner.write_text(
         "import script from './script.mjs';\n"
@@ -106,9 +123,13 @@ def test_user_script_gives_speed_clearance_and_yaw_of_the_truth(tmp_path: Path) 
         "const messages = JSON.parse(readFileSync(process.argv[2], 'utf8'));\n"
         "console.log(JSON.stringify(messages.map((m) => script({ message: m }))));\n"
     )
-    log = load_flight(path)
-    expected_speed = np.linalg.norm(log.velocity, axis=1)
-    for messages in (payloads, ros):
+    for messages, log_path, topic, output in (
+        (ros, path, TRUTH, FLIGHT),
+        (payloads, JSON_LOG, LEGACY_TRUTH, LEGACY_FLIGHT),
+    ):
+        (tmp_path / "script.mjs").write_text(script_source(topic, output))
+        log = load_flight(log_path)
+        expected_speed = np.linalg.norm(log.velocity, axis=1)
         data = tmp_path / "messages.json"
         data.write_text(json.dumps(messages))
         result = subprocess.run(
@@ -116,7 +137,7 @@ def test_user_script_gives_speed_clearance_and_yaw_of_the_truth(tmp_path: Path) 
         )
         assert result.returncode == 0, result.stderr
         out = json.loads(result.stdout)
-        assert len(out) == len(log.t)
+        assert len(out) == len(log.t) > 10
         np.testing.assert_allclose([o["speed"] for o in out], expected_speed, atol=1e-9)
         np.testing.assert_allclose([o["clearance"] for o in out], clearance_series(log))
         np.testing.assert_allclose([o["yaw_deg"] for o in out], np.degrees(log.yaw))

@@ -17,9 +17,10 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import Stores, get_typestore
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/bridge helpers
+from ros2_bag import types_from_embedded
 from synthetic_flight import FlightScript, fly
 
 from bridge.recorder import Recorder, RecordingInfo
@@ -101,12 +102,12 @@ def test_ros2_topics_are_a_ros2_bag_in_the_flight_log(tmp_path) -> None:
             topics=[
                 c.topic
                 for c in reader.get_summary().channels.values()
-                if c.message_encoding == "cdr"
+                if c.message_encoding == "cdr" and c.topic.startswith("/fmu/")
             ]
         ):
             assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
             if schema.name not in theirs.types:
-                theirs.register(_types_from_embedded(schema.data.decode(), schema.name))
+                theirs.register(types_from_embedded(schema.data.decode(), schema.name))
             msg = theirs.deserialize_cdr(message.data, schema.name)
             assert msg.timestamp == ros_msg.timestamp
             assert message.log_time == msg.timestamp * 1000  # log time = the PX4 time
@@ -122,15 +123,3 @@ def test_ros2_topics_are_a_ros2_bag_in_the_flight_log(tmp_path) -> None:
     assert flight.mode[0] == "AUTO.LOITER" and "OFFBOARD" in flight.mode
     assert list(flight.setpoint_ned[:3, 0]) == [0.0, 1.0, 2.0]
     assert len(flight.odometry_t) == n and flight.odometry_t[0] == pytest.approx(0.1)
-
-
-def _types_from_embedded(text: str, name: str) -> dict:
-    """rosbags types from a ros2msg schema with its `MSG:` dependency sections."""
-    sections = text.split("=" * 80 + "\n")
-    types = get_types_from_msg(sections[0], name)
-    for section in sections[1:]:
-        header, _, body = section.partition("\n")
-        dep = header.removeprefix("MSG: ").strip()
-        package, short = dep.split("/")
-        types.update(get_types_from_msg(body, f"{package}/msg/{short}"))
-    return types
