@@ -129,12 +129,11 @@ def march_rays(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`cast_rays` by the reference code's sampling: the range of the first sample (every
     `step` m along the major axis) inside a disc or an occupied static cell."""
-    spacing = step / np.maximum(np.abs(d).max(axis=1), 1e-12)  # (R,)
     static, state = world.static, world.obstacles
     return _march(
         np.array(origin, dtype=np.float64),
         np.ascontiguousarray(d, dtype=np.float64),
-        spacing,
+        float(step),
         int(np.ceil(max_range / step)) + 2,
         float(max_range),
         static.occupancy,
@@ -144,11 +143,14 @@ def march_rays(
     )
 
 
+_NEAR_MARGIN = 1e-3  # m: far more than the rounding of a sample's position or its gap
+
+
 @numba.njit(cache=True)
 def _march(
     origin: np.ndarray,
     d: np.ndarray,
-    spacing: np.ndarray,
+    step: float,
     k_end: int,
     max_range: float,
     occupancy: np.ndarray,
@@ -156,25 +158,47 @@ def _march(
     positions: np.ndarray,
     radii: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Each ray's samples k * spacing (k = 1 .. k_end - 1, while short of `max_range`) in
-    order, stopping at the first inside a disc (the lowest-numbered one it is in) or an
-    occupied cell (off the map counts as occupied). One compiled pass instead of (R, K, N)
-    arrays; the same operations on each sample, so the same bits."""
+    """Each ray's samples k * spacing (k = 1 .. k_end - 1, while short of `max_range`;
+    spacing = `step` along the ray's major axis) in order, stopping at the first inside a
+    disc (the lowest-numbered one it is in) or an occupied cell (off the map counts as
+    occupied). One compiled pass instead of (R, K, N) arrays; the same operations on each
+    sample, so the same bits. A ray tests only the discs that come within `_NEAR_MARGIN` of
+    its segment (in index order): no sample can lie in the others."""
     n_rays, n_obs = d.shape[0], radii.shape[0]
     ni, nj = occupancy.shape
     ranges = np.full(n_rays, max_range)
     kinds = np.zeros(n_rays, dtype=np.int8)
     owner = np.full(n_rays, -1, dtype=np.int64)
     r2 = radii * radii
+    near = np.empty(n_obs, dtype=np.int64)
+    n_near = 0
+    for n in range(n_obs):  # discs that reach into the sensor's range at all
+        cx, cy = positions[n, 0] - origin[0], positions[n, 1] - origin[1]
+        if np.sqrt(cx * cx + cy * cy) <= max_range + radii[n] + _NEAR_MARGIN:
+            near[n_near] = n
+            n_near += 1
+    ray_near = np.empty(n_near, dtype=np.int64)
     for r in range(n_rays):
+        dx, dy = d[r, 0], d[r, 1]
+        spacing = step / max(max(abs(dx), abs(dy)), 1e-12)
+        m = 0
+        for q in range(n_near):  # discs that come close to this ray's segment
+            n = near[q]
+            cx, cy = positions[n, 0] - origin[0], positions[n, 1] - origin[1]
+            reach = radii[n] + _NEAR_MARGIN
+            along = cx * dx + cy * dy
+            if abs(cx * dy - cy * dx) <= reach and -reach <= along <= max_range + reach:
+                ray_near[m] = n
+                m += 1
         for k in range(1, k_end):
-            dist = spacing[r] * k
+            dist = spacing * k
             if not dist < max_range:
                 break  # the samples only get further
-            px = origin[0] + dist * d[r, 0]
-            py = origin[1] + dist * d[r, 1]
+            px = origin[0] + dist * dx
+            py = origin[1] + dist * dy
             hit = -1
-            for n in range(n_obs):
+            for q in range(m):
+                n = ray_near[q]
                 gx = px - positions[n, 0]
                 gy = py - positions[n, 1]
                 if gx * gx + gy * gy <= r2[n]:

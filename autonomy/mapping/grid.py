@@ -89,45 +89,30 @@ class OccupancyGrid:
 
     def update(self, scan: Scan, detections: Detections | None = None) -> None:
         """Ray-trace one scan into the grid (free along rays, occupied at static hits)."""
-        origin = np.asarray(scan.origin, dtype=np.float64)
         if scan.ranges.size == 0:
             return
         step = self.config.ray_step * self.resolution
         directions = np.column_stack((np.cos(scan.angles), np.sin(scan.angles)))
-        # Free space: sample each ray from the origin up to just before its end.
-        n_steps = int(np.ceil(float(scan.ranges.max()) / step)) + 1
-        free_len = np.maximum(scan.ranges - self.config.hit_depth, 0.0)
-        if _mark_free_rays(
+        if detections is not None and detections.items:
+            centres, radii = detections.positions(), detections.radii()
+        else:
+            centres, radii = np.zeros((0, 2)), np.zeros(0)
+        if _mark_scan(
             self.values,
             self.observed_at,
-            origin,
+            np.array(scan.origin, dtype=np.float64),
             directions,
-            np.ascontiguousarray(free_len, dtype=np.float64),
+            np.ascontiguousarray(scan.ranges),
+            np.ascontiguousarray(scan.hits),
             step,
-            n_steps,
+            int(np.ceil(float(scan.ranges.max()) / step)) + 1,
             self.resolution,
+            self.config.hit_depth,
+            centres,
+            radii + self.config.detection_margin,
             float(scan.stamp),
         ):
-            self._clearance = None
-        # Occupied: the cell just behind each hit that is not on a moving obstacle.
-        if scan.hits.any():
-            ends = origin + (scan.ranges + self.config.hit_depth)[:, None] * directions
-            static = scan.hits.copy()
-            if detections is not None and detections.items:
-                centres = detections.positions()
-                reach = detections.radii() + self.config.detection_margin
-                d = np.linalg.norm(ends[:, None, :] - centres[None, :, :], axis=2)
-                static &= ~(d <= reach[None, :]).any(axis=1)
-            self._mark(ends[static], OCCUPIED, scan.stamp)
-
-    def _mark(self, pts: np.ndarray, value: int, stamp: float) -> None:
-        i, j = self.cell_of(pts)
-        ok = self.inside(i, j)
-        i, j = i[ok], j[ok]
-        if ((self.values[i, j] == OCCUPIED) != (value == OCCUPIED)).any():
             self._clearance = None  # the occupied set changed
-        self.values[i, j] = value
-        self.observed_at[i, j] = stamp
 
     def occupied_centres(self) -> np.ndarray:
         """Centres (M, 2) of the occupied cells."""
@@ -138,72 +123,129 @@ class OccupancyGrid:
         """Which discs (centres (K, 2)) overlap an occupied cell or leave the map.
 
         Exact disc-versus-box test on the cells around each centre; unexplored cells count
-        as free (the paper's eq. 8: only m = -1 is a collision).
+        as free (the paper's eq. 8: only m = -1 is a collision). Only discs whose cell lies
+        within radius + 1.5 cells of an occupied cell (the clearance map) need the test.
         """
-        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        xy = np.ascontiguousarray(np.asarray(xy, dtype=np.float64).reshape(-1, 2))
         res = self.resolution
-        outside = (
-            (xy[:, 0] < radius)
-            | (xy[:, 1] < radius)
-            | (xy[:, 0] > self.config.size[0] - radius)
-            | (xy[:, 1] > self.config.size[1] - radius)
+        size = self.config.size
+        return _disc_hits(
+            xy,
+            self.values,
+            self.clearance(),
+            res,
+            size[0] - radius,
+            size[1] - radius,
+            radius,
+            radius + 1.5 * res,
+            int(np.ceil(radius / res)),
         )
-        # Only discs whose cell is near an occupied cell need the exact test.
-        ci, cj = self.cell_of(xy)
-        inside = self.inside(ci, cj)
-        near = np.zeros(len(xy), dtype=bool)
-        near[inside] = self.clearance()[ci[inside], cj[inside]] < radius + 1.5 * res
-        hit = np.zeros(len(xy), dtype=bool)
-        if near.any():
-            hit[near] = self._exact_hits(xy[near], radius)
-        return hit | outside
-
-    def _exact_hits(self, xy: np.ndarray, radius: float) -> np.ndarray:
-        """Exact disc-versus-cell-box test against the occupied cells around each centre."""
-        res = self.resolution
-        reach = int(np.ceil(radius / res))
-        offs = np.arange(-reach, reach + 1)
-        ci, cj = self.cell_of(xy)
-        ii, jj = np.broadcast_arrays(
-            ci[:, None, None] + offs[None, :, None], cj[:, None, None] + offs[None, None, :]
-        )
-        ok = self.inside(ii, jj)
-        occ = np.zeros(ii.shape, dtype=bool)
-        occ[ok] = self.values[ii[ok], jj[ok]] == OCCUPIED
-        dx = np.maximum(ii * res - xy[:, 0, None, None], xy[:, 0, None, None] - (ii + 1) * res)
-        dy = np.maximum(jj * res - xy[:, 1, None, None], xy[:, 1, None, None] - (jj + 1) * res)
-        dist2 = np.maximum(dx, 0.0) ** 2 + np.maximum(dy, 0.0) ** 2
-        return (occ & (dist2 < radius * radius)).any(axis=(1, 2))
 
 
 @numba.njit(cache=True)
-def _mark_free_rays(
+def _mark_scan(
     values: np.ndarray,
     observed_at: np.ndarray,
     origin: np.ndarray,
     directions: np.ndarray,
-    lengths: np.ndarray,
+    ranges: np.ndarray,
+    hits: np.ndarray,
     step: float,
     n_steps: int,
     resolution: float,
+    hit_depth: float,
+    centres: np.ndarray,
+    reach: np.ndarray,
     stamp: float,
 ) -> bool:
-    """Mark the cells under samples ``origin + k * step * direction`` (k * step < length) of
-    every ray free, seen at `stamp`; True if a cell stopped being occupied (the clearance
-    map must then be rebuilt). One compiled pass: a scan is ~50 rays x ~30 samples."""
-    cleared = False
+    """One scan into the grid, seen at `stamp`; True if the set of occupied cells changed
+    (the clearance map must then be rebuilt). One compiled pass: a scan is ~50 rays x ~30
+    samples, and its NumPy form was a dozen calls on small arrays.
+
+    Free: the cells under samples ``origin + k * step * direction`` with k * step short of
+    the range less `hit_depth`, every ray. Then occupied: the cell `hit_depth` behind each
+    hit unless that point lies within `reach` of a detected centre (a moving obstacle)."""
+    changed = False
     ni, nj = values.shape
-    for r in range(directions.shape[0]):
+    n_rays = directions.shape[0]
+    for r in range(n_rays):
         dx, dy = directions[r, 0], directions[r, 1]
+        length = max(ranges[r] - hit_depth, 0.0)
         for k in range(n_steps):
             s = k * step
-            if not s < lengths[r]:
+            if not s < length:
                 break
             i = int(np.floor((origin[0] + s * dx) / resolution))
             j = int(np.floor((origin[1] + s * dy) / resolution))
             if 0 <= i < ni and 0 <= j < nj:
                 if values[i, j] == OCCUPIED:
-                    cleared = True
+                    changed = True
                 values[i, j] = FREE
                 observed_at[i, j] = stamp
-    return cleared
+    for r in range(n_rays):
+        if not hits[r]:
+            continue
+        behind = ranges[r] + hit_depth
+        x = origin[0] + behind * directions[r, 0]
+        y = origin[1] + behind * directions[r, 1]
+        moving = False
+        for n in range(reach.shape[0]):
+            gx, gy = x - centres[n, 0], y - centres[n, 1]
+            if np.sqrt(gx * gx + gy * gy) <= reach[n]:
+                moving = True
+                break
+        if moving:
+            continue
+        i = np.int64(np.floor(x / resolution))
+        j = np.int64(np.floor(y / resolution))
+        if 0 <= i < ni and 0 <= j < nj:
+            if values[i, j] != OCCUPIED:
+                changed = True
+            values[i, j] = OCCUPIED
+            observed_at[i, j] = stamp
+    return changed
+
+
+@numba.njit(cache=True)
+def _disc_hits(
+    xy: np.ndarray,
+    values: np.ndarray,
+    clearance: np.ndarray,
+    res: float,
+    x_max: float,
+    y_max: float,
+    radius: float,
+    near: float,
+    reach: int,
+) -> np.ndarray:
+    """`disc_hits_static` in one compiled pass: each disc leaves [radius, x_max] x
+    [radius, y_max], or its cell is within `near` of an occupied cell and one of the
+    occupied cells within `reach` cells has its box closer than the radius. The numbers are
+    computed as the (K, 2r+1, 2r+1) array formulation computed them."""
+    ni, nj = values.shape
+    r2 = radius * radius
+    out = np.zeros(xy.shape[0], dtype=np.bool_)
+    for k in range(xy.shape[0]):
+        x, y = xy[k, 0], xy[k, 1]
+        if x < radius or y < radius or x > x_max or y > y_max:
+            out[k] = True
+            continue
+        ci = np.int64(np.floor(x / res))
+        cj = np.int64(np.floor(y / res))
+        if not (0 <= ci < ni and 0 <= cj < nj) or not clearance[ci, cj] < near:
+            continue
+        hit = False
+        for ii in range(ci - reach, ci + reach + 1):
+            if not 0 <= ii < ni:
+                continue
+            dx = max(max(ii * res - x, x - (ii + 1) * res), 0.0)
+            for jj in range(cj - reach, cj + reach + 1):
+                if 0 <= jj < nj and values[ii, jj] == OCCUPIED:
+                    dy = max(max(jj * res - y, y - (jj + 1) * res), 0.0)
+                    if dx * dx + dy * dy < r2:
+                        hit = True
+                        break
+            if hit:
+                break
+        out[k] = hit
+    return out

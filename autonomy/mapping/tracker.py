@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
@@ -90,6 +91,7 @@ class Tracker:
 
     def __init__(self, config: TrackerConfig | None = None) -> None:
         self.config = config or TrackerConfig()
+        self._q = self.config.process_noise * np.eye(4)
         self.reset()
 
     def reset(self) -> None:
@@ -120,9 +122,9 @@ class Tracker:
         self._stamp = stamp
         z = detections.positions()
         radii = detections.radii()
-        rows, cols = self._associate(z)
+        rows, cols, s_inv = self._associate(z)
         if rows.size:
-            self._correct(rows, z[cols])
+            self._correct(rows, z[cols], s_inv[rows])
             a = self.config.radius_smoothing
             self._r[rows] = (1 - a) * self._r[rows] + a * radii[cols]
         taken = np.zeros(len(z), dtype=bool)
@@ -139,38 +141,39 @@ class Tracker:
         f = np.eye(4)
         f[0, 2] = f[1, 3] = dt
         self._x = self._x @ f.T
-        self._p = f @ self._p @ f.T + self.config.process_noise * np.eye(4)
+        self._p = f @ self._p @ f.T + self._q
 
     def _innovation_cov(self) -> np.ndarray:
         return self._p[:, :2, :2] + self.config.measurement_noise * np.eye(2)
 
-    def _associate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _associate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Matched track rows and detection columns, and every track's inverse innovation
+        covariance (the correction reuses it: each matrix is inverted on its own)."""
         none = np.zeros(0, np.int64)
         if not len(self._x) or not len(z):
-            return none, none
+            return none, none, np.zeros((0, 2, 2))
         diff = z[None, :, :] - self._x[:, None, :2]  # (N, M, 2)
         s_inv = np.linalg.inv(self._innovation_cov())
         maha = np.einsum("nmi,nij,nmj->nm", diff, s_inv, diff)
-        dist = np.linalg.norm(diff, axis=2)
         cfg = self.config
-        allowed = ((maha <= cfg.gate**2) | (dist <= cfg.min_gate_distance)) & (
-            dist <= cfg.max_gate_distance
+        allowed, cost, some = _gate(
+            maha, diff, cfg.gate**2, cfg.min_gate_distance, cfg.max_gate_distance
         )
-        if not allowed.any():
-            return none, none
-        cost = np.where(allowed, np.minimum(maha, 1e6), 1e9)
+        if not some:
+            return none, none, s_inv
         rows, cols = linear_sum_assignment(cost)
         ok = allowed[rows, cols]
-        return rows[ok], cols[ok]
+        return rows[ok], cols[ok], s_inv
 
-    def _correct(self, rows: np.ndarray, z: np.ndarray) -> None:
+    def _correct(self, rows: np.ndarray, z: np.ndarray, s_inv: np.ndarray) -> None:
+        """Kalman update of the tracks `rows` (distinct) with positions z, given their
+        inverse innovation covariances."""
         p = self._p[rows]
-        s = p[:, :2, :2] + self.config.measurement_noise * np.eye(2)
-        gain = p[:, :, :2] @ np.linalg.inv(s)  # (K, 4, 2)
+        gain = p[:, :, :2] @ s_inv  # (K, 4, 2)
         innovation = z - self._x[rows, :2]
         self._x[rows] += np.einsum("kij,kj->ki", gain, innovation)
-        self._p[rows] = p - gain @ (_H @ p)
-        self._p[rows] = 0.5 * (self._p[rows] + np.transpose(self._p[rows], (0, 2, 1)))
+        updated = p - gain @ (_H @ p)
+        self._p[rows] = 0.5 * (updated + np.transpose(updated, (0, 2, 1)))
 
     def _spawn(self, z: np.ndarray, radii: np.ndarray) -> None:
         n = len(z)
@@ -186,11 +189,49 @@ class Tracker:
     def _prune(self) -> None:
         if not len(self._x):
             return
-        var = np.maximum(self._p[:, 0, 0], self._p[:, 1, 1])
-        pos = self._x[:, :2]
-        size = np.asarray(self.config.map_size)
-        inside = ((pos >= 0.0) & (pos <= size)).all(axis=1)
-        keep = (var < self.config.max_position_variance) & inside
-        if not keep.all():
+        size = self.config.map_size
+        keep, everyone = _kept(
+            self._x, self._p, float(size[0]), float(size[1]), self.config.max_position_variance
+        )
+        if not everyone:
             self._x, self._p = self._x[keep], self._p[keep]
             self._r, self._ids = self._r[keep], self._ids[keep]
+
+
+@numba.njit(cache=True)
+def _gate(
+    maha: np.ndarray, diff: np.ndarray, gate2: float, min_distance: float, max_distance: float
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Which track-detection pairs (N, M) may match, the assignment cost of each, and
+    whether any may: within the gate (or `min_distance`) and never beyond `max_distance`;
+    cost min(maha, 1e6) where allowed, 1e9 elsewhere. One compiled pass over what was a
+    dozen NumPy calls, each number computed as they computed it."""
+    n, m = maha.shape
+    allowed = np.empty((n, m), dtype=np.bool_)
+    cost = np.empty((n, m))
+    some = False
+    for i in range(n):
+        for j in range(m):
+            dx, dy = diff[i, j, 0], diff[i, j, 1]
+            dist = np.sqrt(dx * dx + dy * dy)
+            q = maha[i, j]
+            ok = (q <= gate2 or dist <= min_distance) and dist <= max_distance
+            allowed[i, j] = ok
+            some |= ok
+            cost[i, j] = (q if (q <= 1e6 or q != q) else 1e6) if ok else 1e9
+    return allowed, cost, some
+
+
+@numba.njit(cache=True)
+def _kept(
+    x: np.ndarray, p: np.ndarray, width: float, height: float, max_variance: float
+) -> tuple[np.ndarray, bool]:
+    """Tracks to keep: position variance (the larger axis) below `max_variance` and the
+    centre inside [0, width] x [0, height]; and whether that is all of them."""
+    keep = np.empty(x.shape[0], dtype=np.bool_)
+    everyone = True
+    for i in range(x.shape[0]):
+        inside = 0.0 <= x[i, 0] <= width and 0.0 <= x[i, 1] <= height
+        keep[i] = p[i, 0, 0] < max_variance and p[i, 1, 1] < max_variance and inside
+        everyone &= keep[i]
+    return keep, everyone

@@ -65,6 +65,57 @@ def _min_gaps(
     return out
 
 
+def first_unsafe(
+    static: np.ndarray,
+    gaps: np.ndarray | None,
+    near: np.ndarray,
+    within: np.ndarray,
+    margin: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per path of B: the first unsafe sample (K if none), the smallest track gap (inf
+    without `gaps`) and whether it is statically safe and `within` its limits, from the
+    static hits (B, K), the track gaps (B, len(near)) at samples `near` and the limits
+    (B,); a path out of its limits is unsafe from its first sample on."""
+    if gaps is None:
+        gaps, near = np.zeros((static.shape[0], 0)), np.zeros(0, dtype=np.int64)
+    return _first_unsafe(static, gaps, near, within, margin)
+
+
+@numba.njit(cache=True)
+def _first_unsafe(
+    static: np.ndarray, gaps: np.ndarray, near: np.ndarray, within: np.ndarray, margin: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    b_count, k_count = static.shape
+    first = np.full(b_count, k_count, dtype=np.int64)
+    gap = np.full(b_count, np.inf)
+    static_ok = np.empty(b_count, dtype=np.bool_)
+    for b in range(b_count):
+        for k in range(k_count):
+            if static[b, k]:
+                first[b] = k
+                break
+        static_ok[b] = first[b] == k_count and within[b]
+        if gaps.shape[1]:
+            best = np.inf
+            for q in range(gaps.shape[1]):
+                g = gaps[b, q]
+                if g != g:  # NaN wins, as in np.min
+                    best = g
+                    break
+                if g < best:
+                    best = g
+            gap[b] = best
+            for q in range(gaps.shape[1]):  # near is sorted: the first dynamic failure
+                if near[q] >= first[b]:
+                    break
+                if gaps[b, q] < margin:
+                    first[b] = near[q]
+                    break
+        if not within[b]:
+            first[b] = 0
+    return first, gap, static_ok
+
+
 def unsafe_samples(
     grid: OccupancyGrid,
     tracks: Tracks,

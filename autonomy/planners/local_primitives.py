@@ -18,10 +18,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+import numba
 import numpy as np
 
 from autonomy.planners.base import Planner, PlannerLimits, PlanRequest, Trajectory, register
-from autonomy.planners.collision import dynamic_gaps, static_hits
+from autonomy.planners.collision import dynamic_gaps, first_unsafe, static_hits
 from autonomy.planners.escape import EscapeConfig, choose_escape
 from autonomy.planners.min_jerk import peak_norms, quintic_coefficients, sample_segments
 from autonomy.planners.reference import local_order
@@ -71,6 +72,10 @@ class LocalPrimitives(Planner):
         n = self.config.headings
         theta = 2 * np.pi * np.arange(n) / n
         self._dirs = np.column_stack((np.cos(theta), np.sin(theta)))
+        self._speeds = np.asarray(self.config.speed_scales, dtype=np.float64)
+        self._scales = np.asarray(self.config.duration_scales, dtype=np.float64)
+        self._dirs_speeds = np.tile(self._dirs, (len(self._speeds), 1))
+        self._dirs_all = np.tile(self._dirs_speeds, (len(self._scales), 1))
 
     def _candidates(self, req: PlanRequest) -> tuple[np.ndarray, ...]:
         """End positions, end velocities, durations and costs of every candidate segment."""
@@ -79,31 +84,27 @@ class LocalPrimitives(Planner):
         d_goal = float(np.linalg.norm(to_goal))
         # Near the target the circle shrinks onto it, and the segments end at rest there.
         radius = float(np.clip(d_goal, 0.5, cfg.target_distance))
-        dirs = self._dirs
-        pf = req.position + radius * dirs
         v_des = min(lim.v_max, np.sqrt(2 * lim.a_max * max(d_goal - radius, 0.0)))
-        vf = v_des * dirs
-        # Every heading at every end speed and duration scale.
-        speeds = np.asarray(cfg.speed_scales)
-        pf = np.tile(pf, (len(speeds), 1))
-        dirs = np.tile(dirs, (len(speeds), 1))
-        vf = (speeds[:, None, None] * vf[None]).reshape(-1, 2)
-        v_along = dirs @ req.velocity
-        base_t = 2 * radius / np.maximum(v_along + np.linalg.norm(vf, axis=1), 0.5)
-        base_t = np.clip(base_t, 0.4, 3.0)
-        scales = np.asarray(cfg.duration_scales)
-        pf, vf = np.tile(pf, (len(scales), 1)), np.tile(vf, (len(scales), 1))
-        dirs = np.tile(dirs, (len(scales), 1))
-        duration = np.minimum((scales[:, None] * base_t[None, :]).reshape(-1), cfg.max_duration)
+        # Every heading at every end speed (the rows of _dirs_speeds) and duration scale
+        # (those of _dirs_all); the products with the velocity and arccos stay NumPy's.
+        v_along = self._dirs_speeds @ req.velocity
         speed = float(np.linalg.norm(req.velocity))
         heading = req.velocity / speed if speed > 0.3 else to_goal / max(d_goal, 1e-9)
-        turn = np.arccos(np.clip(dirs @ heading, -1.0, 1.0))
-        cost = (
-            np.linalg.norm(pf - req.target, axis=1)
-            + cfg.turn_weight * turn
-            + cfg.time_weight * duration
+        turn = np.arccos(np.clip(self._dirs_all @ heading, -1.0, 1.0))
+        return _candidate_set(
+            self._dirs,
+            np.array(req.position, dtype=np.float64),
+            np.array(req.target, dtype=np.float64),
+            radius,
+            float(v_des),
+            self._speeds,
+            self._scales,
+            v_along,
+            turn,
+            cfg.max_duration,
+            cfg.turn_weight,
+            cfg.time_weight,
         )
-        return pf, vf, duration, cost
 
     def _sample(
         self,
@@ -123,7 +124,10 @@ class LocalPrimitives(Planner):
         else:
             tail = self.config.coast_time
         k = int(np.ceil((duration.max() + tail) / lim.dt)) + 1
-        t = lim.dt * np.unique(np.r_[np.arange(0, k, stride), k - 1])
+        steps = np.arange(0, k, stride)
+        if steps[-1] != k - 1:  # the last sample always kept (what unique(r_[..., k - 1]) gave)
+            steps = np.append(steps, k - 1)
+        t = lim.dt * steps
         zeros = np.zeros_like(pf)
         a0 = req.acceleration
         a0_norm = float(np.linalg.norm(a0))
@@ -145,16 +149,12 @@ class LocalPrimitives(Planner):
         times = req.time + t[1:]
         pts = p[:, 1:]
         unsafe = static_hits(req.grid, pts, lim.radius)
-        static_ok = ~unsafe.any(axis=1) & within
-        gap = np.full(len(p), np.inf)
-        near = times - req.tracks.stamp <= cfg.check_horizon
-        if len(req.tracks) and near.any():
+        near = np.flatnonzero(times - req.tracks.stamp <= cfg.check_horizon)
+        if len(req.tracks) and near.size:
             gaps = dynamic_gaps(req.tracks, pts[:, near], times[near], lim.radius)
-            unsafe[:, near] |= gaps < lim.margin
-            gap = gaps.min(axis=1)
-        unsafe[~within] = True
-        first = np.where(unsafe.any(axis=1), unsafe.argmax(axis=1), unsafe.shape[1])
-        return first, gap, static_ok
+        else:
+            gaps = None
+        return first_unsafe(unsafe, gaps, near, within, lim.margin)
 
     def _plan(self, req: PlanRequest) -> Trajectory | None:
         """Best safe candidate by cost plus clearance penalty.
@@ -239,3 +239,55 @@ class LocalPrimitives(Planner):
 
     def _fallback(self, req: PlanRequest) -> Trajectory | None:
         return self._escape_choice or self._evasive
+
+
+@numba.njit(cache=True)
+def _candidate_set(
+    dirs: np.ndarray,
+    position: np.ndarray,
+    target: np.ndarray,
+    radius: float,
+    v_des: float,
+    speeds: np.ndarray,
+    scales: np.ndarray,
+    v_along: np.ndarray,
+    turn: np.ndarray,
+    max_duration: float,
+    turn_weight: float,
+    time_weight: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """End positions, velocities, durations and costs of the candidates, row
+    (scale * len(speeds) + speed) * H + heading, each number computed as the tiled array
+    expressions computed it: pf = p + radius * dir, vf = speed * (v_des * dir),
+    base = clip(2 radius / max(v_along + |vf|, 0.5), 0.4, 3), T = min(scale * base, max),
+    cost = |pf - target| + w_turn * turn + w_time * T."""
+    h_count, s_count = dirs.shape[0], speeds.shape[0]
+    rows = h_count * s_count
+    n = rows * scales.shape[0]
+    pf = np.empty((n, 2))
+    vf = np.empty((n, 2))
+    duration = np.empty(n)
+    cost = np.empty(n)
+    base = np.empty(rows)
+    two_r = 2 * radius
+    for r in range(rows):
+        h = r % h_count
+        vx = speeds[r // h_count] * (v_des * dirs[h, 0])
+        vy = speeds[r // h_count] * (v_des * dirs[h, 1])
+        x = v_along[r] + np.sqrt(vx * vx + vy * vy)
+        x = two_r / (x if (x >= 0.5 or x != x) else 0.5)
+        x = x if (x >= 0.4 or x != x) else 0.4
+        base[r] = x if (x <= 3.0 or x != x) else 3.0
+        for d in range(scales.shape[0]):
+            j = d * rows + r
+            pf[j, 0] = position[0] + radius * dirs[h, 0]
+            pf[j, 1] = position[1] + radius * dirs[h, 1]
+            vf[j, 0], vf[j, 1] = vx, vy
+    for d in range(scales.shape[0]):
+        for r in range(rows):
+            j = d * rows + r
+            y = scales[d] * base[r]
+            duration[j] = y if (y <= max_duration or y != y) else max_duration
+            gx, gy = pf[j, 0] - target[0], pf[j, 1] - target[1]
+            cost[j] = np.sqrt(gx * gx + gy * gy) + turn_weight * turn[j] + time_weight * duration[j]
+    return pf, vf, duration, cost

@@ -19,16 +19,51 @@ def quintic_coefficients(
     af: np.ndarray,
     duration: np.ndarray,
 ) -> np.ndarray:
-    """Coefficients (B, 6, 2) of p(t) = sum c_n t^n for B segments of durations (B,)."""
+    """Coefficients (B, 6, 2) of p(t) = sum c_n t^n for B segments of durations (B,).
+
+    c3..c5 = (10 dp - 4 dv T + da T^2 / 2) / T^3, (-15 dp + 7 dv T - da T^2) / T^4,
+    (6 dp - 3 dv T + da T^2 / 2) / T^5 with dp = pf - p0 - v0 T - a0 T^2 / 2,
+    dv = vf - v0 - a0 T, da = af - a0; compiled (`_quintic`), the powers T^3..T^5 from NumPy.
+    """
     t = np.asarray(duration, dtype=np.float64)[:, None]
-    p0, v0, a0 = (np.broadcast_to(x, pf.shape) for x in (p0, v0, a0))
-    dp = pf - p0 - v0 * t - 0.5 * a0 * t**2
-    dv = vf - v0 - a0 * t
-    da = af - a0
-    c3 = (10 * dp - 4 * dv * t + 0.5 * da * t**2) / t**3
-    c4 = (-15 * dp + 7 * dv * t - da * t**2) / t**4
-    c5 = (6 * dp - 3 * dv * t + 0.5 * da * t**2) / t**5
-    return np.stack((p0, v0, 0.5 * a0, c3, c4, c5), axis=1)
+    starts = (np.array(x, dtype=np.float64, ndmin=2) for x in (p0, v0, a0))
+    ends = (np.ascontiguousarray(x, dtype=np.float64) for x in (pf, vf, af))
+    return _quintic(*starts, *ends, t, t**3, t**4, t**5)
+
+
+@numba.njit(cache=True)
+def _quintic(
+    p0: np.ndarray,
+    v0: np.ndarray,
+    a0: np.ndarray,
+    pf: np.ndarray,
+    vf: np.ndarray,
+    af: np.ndarray,
+    t: np.ndarray,
+    t3: np.ndarray,
+    t4: np.ndarray,
+    t5: np.ndarray,
+) -> np.ndarray:
+    """The coefficients with every number computed as the array expressions
+    ``dp = pf - p0 - v0 * t - 0.5 * a0 * t**2`` etc. compute it (t**2 is t * t there).
+    Start rows p0, v0, a0 (S, 2) broadcast over the B segments: S is 1 or B; t.. (B, 1)."""
+    out = np.empty((pf.shape[0], 6, 2))
+    for b in range(pf.shape[0]):
+        tb = t[b, 0]
+        tt = tb * tb
+        s0, s1, s2 = b % p0.shape[0], b % v0.shape[0], b % a0.shape[0]
+        for i in range(2):
+            x0, xv, xa = p0[s0, i], v0[s1, i], a0[s2, i]
+            dp = pf[b, i] - x0 - xv * tb - 0.5 * xa * tt
+            dv = vf[b, i] - xv - xa * tb
+            da = af[b, i] - xa
+            out[b, 0, i] = x0
+            out[b, 1, i] = xv
+            out[b, 2, i] = 0.5 * xa
+            out[b, 3, i] = (10 * dp - 4 * dv * tb + 0.5 * da * tt) / t3[b, 0]
+            out[b, 4, i] = (-15 * dp + 7 * dv * tb - da * tt) / t4[b, 0]
+            out[b, 5, i] = (6 * dp - 3 * dv * tb + 0.5 * da * tt) / t5[b, 0]
+    return out
 
 
 _DV = np.arange(1, 6, dtype=np.float64)[None, :, None]  # d/dt of t^n: n t^(n-1)

@@ -42,6 +42,36 @@ def test_quintic_meets_both_boundary_states():
     assert np.allclose(a[0], [a0[0], af[0]])
 
 
+def _quintic_arrays(p0, v0, a0, pf, vf, af, duration):
+    """The array formulation the compiled coefficients replaced."""
+    t = np.asarray(duration, dtype=np.float64)[:, None]
+    p0, v0, a0 = (np.broadcast_to(x, pf.shape) for x in (p0, v0, a0))
+    dp = pf - p0 - v0 * t - 0.5 * a0 * t**2
+    dv = vf - v0 - a0 * t
+    da = af - a0
+    c3 = (10 * dp - 4 * dv * t + 0.5 * da * t**2) / t**3
+    c4 = (-15 * dp + 7 * dv * t - da * t**2) / t**4
+    c5 = (6 * dp - 3 * dv * t + 0.5 * da * t**2) / t**5
+    return np.stack((p0, v0, 0.5 * a0, c3, c4, c5), axis=1)
+
+
+def test_compiled_quintic_coefficients_are_the_array_formulation_to_the_bit():
+    rng = np.random.default_rng(21)
+    for b in (1, 7, 288):
+        pf, vf, af = (rng.normal(size=(b, 2)) * s for s in (5.0, 3.0, 2.0))
+        duration = rng.uniform(0.1, 3.5, b)
+        for start in (rng.normal(size=(1, 2)), rng.normal(size=2), rng.normal(size=(b, 2))):
+            args = (start, rng.normal(size=2), rng.normal(size=(1, 2)), pf, vf, af, duration)
+            got, want = quintic_coefficients(*args), _quintic_arrays(*args)
+            assert got.shape == want.shape and got.tobytes() == want.tobytes()
+        zero_af = np.zeros_like(pf)
+        got = quintic_coefficients(pf[0], vf[0], af[0], pf, vf, zero_af, duration)
+        assert (
+            got.tobytes()
+            == _quintic_arrays(pf[0], vf[0], af[0], pf, vf, zero_af, duration).tobytes()
+        )
+
+
 def test_peak_norms_match_numpy():
     x = np.random.default_rng(8).normal(size=(50, 9, 2))
     x[3, 4] = (1e-3, -2e-3)
@@ -226,3 +256,52 @@ def test_trajectory_sampling_is_robust_at_its_ends():
     )
     assert np.allclose(two.sample(0.05)[0], [0.5, 0.0])
     assert np.allclose(two.after(0.1 + 1e-15).sample(0.1)[0], [1.0, 0.0])
+
+
+def _candidates_arrays(planner, req):
+    """The array formulation of the local candidates the compiled pass replaced."""
+    cfg, lim = planner.config, planner.limits
+    to_goal = req.target - req.position
+    d_goal = float(np.linalg.norm(to_goal))
+    radius = float(np.clip(d_goal, 0.5, cfg.target_distance))
+    dirs = planner._dirs
+    pf = req.position + radius * dirs
+    v_des = min(lim.v_max, np.sqrt(2 * lim.a_max * max(d_goal - radius, 0.0)))
+    vf = v_des * dirs
+    speeds = np.asarray(cfg.speed_scales)
+    pf = np.tile(pf, (len(speeds), 1))
+    dirs = np.tile(dirs, (len(speeds), 1))
+    vf = (speeds[:, None, None] * vf[None]).reshape(-1, 2)
+    v_along = dirs @ req.velocity
+    base_t = 2 * radius / np.maximum(v_along + np.linalg.norm(vf, axis=1), 0.5)
+    base_t = np.clip(base_t, 0.4, 3.0)
+    scales = np.asarray(cfg.duration_scales)
+    pf, vf = np.tile(pf, (len(scales), 1)), np.tile(vf, (len(scales), 1))
+    dirs = np.tile(dirs, (len(scales), 1))
+    duration = np.minimum((scales[:, None] * base_t[None, :]).reshape(-1), cfg.max_duration)
+    speed = float(np.linalg.norm(req.velocity))
+    heading = req.velocity / speed if speed > 0.3 else to_goal / max(d_goal, 1e-9)
+    turn = np.arccos(np.clip(dirs @ heading, -1.0, 1.0))
+    cost = (
+        np.linalg.norm(pf - req.target, axis=1)
+        + cfg.turn_weight * turn
+        + cfg.time_weight * duration
+    )
+    return pf, vf, duration, cost
+
+
+def test_compiled_local_candidates_are_the_array_formulation_to_the_bit():
+    rng = np.random.default_rng(12)
+    grid = OccupancyGrid()
+    for case in range(300):
+        limits = PlannerLimits(v_max=float(rng.choice([2.0, 4.0, 6.0])), a_max=4.0)
+        planner = make_planner("local_primitives", limits)
+        position = rng.uniform(1, 49, 2)
+        target = position + rng.normal(0, 4 if case % 3 else 0.4, 2)  # also close to it
+        velocity = rng.normal(0, 2, 2) if case % 4 else rng.normal(0, 0.1, 2)
+        req = PlanRequest(
+            0.1 * case, target, position, velocity, np.zeros(2), grid, tracks_at(0, [], [], [])
+        )
+        got, want = planner._candidates(req), _candidates_arrays(planner, req)
+        for g, w in zip(got, want, strict=True):
+            assert g.shape == w.shape and g.tobytes() == w.tobytes(), case
