@@ -49,6 +49,7 @@ from sitl.world import World
 MAX_CHUNK_US = 20_000  # the commander runs at least at 50 Hz of simulation time
 MAX_DATAGRAMS_PER_POLL = 256
 LOCKSTEP_TELEMETRY = ("LOCAL_POSITION_NED", "ATTITUDE", "ODOMETRY")
+ODOMETRY = "ODOMETRY"
 MIN_HEARTBEAT_WALL = 1.0  # wall s: the slowest heartbeat, whatever the simulation speed
 LOCKSTEP_REMIND = 0.1  # wall s between repeats of the current time while waiting for a token
 StepListener = Callable[[StepInfo], None]
@@ -324,14 +325,21 @@ class SitlNode:
             self._to_api_listeners(replies)
 
     def _send_due(self, force: tuple[str, ...] = ()) -> None:
+        ap = self.autopilot
         for i, link in enumerate(self.links):
-            msgs = self.autopilot.due(i, force if i == 0 else ())
-            if msgs:
-                # The ROS 2 interface first: it publishes only what is subscribed, where
-                # packing the link's MAVLink would delay it (Zenoh-only clients switch no
-                # MAVLink stream off, so the API link streams at PX4's full rates).
+            names = ap.due_names(i, force if i == 0 else ())
+            if names:
                 if i == 0 and self._api_listeners:
-                    self._to_api_listeners(msgs)
+                    # The ROS 2 interface first, in the datagram's order, fed up to the
+                    # instant's odometry (what a lockstep client waits for) before the rest
+                    # is even built: a Zenoh-only client switches no MAVLink stream off, so
+                    # the API link streams PX4's full rates, whose building and packing
+                    # would delay it.
+                    cut = names.index(ODOMETRY) + 1 if ODOMETRY in names else len(names)
+                    for part in (names[:cut], names[cut:]):
+                        if part:
+                            self._to_api_listeners(ap.build(part))
+                msgs = ap.build(names)  # built once: the MAVLink datagram keeps its order
                 link.send_many(msgs)
                 if any(m.get_type() == "HEARTBEAT" for m in msgs):
                     self._heartbeat_wall[i] = time.monotonic()

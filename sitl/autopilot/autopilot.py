@@ -174,11 +174,19 @@ class Autopilot:
     def due(self, link: int, force: Sequence[str] = ()) -> list[Any]:
         """The stream messages `link` is due now, plus the `force`d ones (once each) that its
         client has not switched off; all of them if it switched off every one."""
+        return self.build(self.due_names(link, force))
+
+    def due_names(self, link: int, force: Sequence[str] = ()) -> list[str]:
+        """What `due` builds, by name (advancing the streams' deadlines as `due` does)."""
         schedule = self.streams[link]
         names = schedule.due(self._time_us)
         for name in schedule.forced(force):
             if name not in names:
                 names.append(name)
+        return names
+
+    def build(self, names: Sequence[str]) -> list[Any]:
+        """The messages `names` for the current frame (each built once per frame)."""
         if not names:
             return []
         f = self.frame()
