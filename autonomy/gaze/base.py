@@ -14,7 +14,7 @@ import pkgutil
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -22,6 +22,9 @@ from autonomy.mapping.grid import OccupancyGrid
 from autonomy.mapping.tracker import Tracks
 from autonomy.planners.base import Trajectory
 from bridge.errors import SwerveError
+
+if TYPE_CHECKING:
+    from autonomy.gaze.reference import ReferenceRule
 
 Rules = Literal["swerve", "reference"]
 
@@ -74,7 +77,7 @@ class GazePlanner(ABC):
         self.limits = limits
         self.rules = rules
         # The `reference` profile's rule (autonomy/gaze/reference.py) replaces `_yaw_rate`.
-        self._reference = None
+        self._reference: ReferenceRule | None = None
         if rules == "reference":
             from autonomy.gaze.reference import reference_rule
 

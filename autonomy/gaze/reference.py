@@ -27,6 +27,9 @@ reference has a quirk it is kept, since it is what the paper measured:
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Protocol
+
 import numpy as np
 
 from autonomy.gaze.base import GazeLimits, GazeRequest, heading, wrap
@@ -39,6 +42,14 @@ OWL_DIRECTIONS = np.deg2rad(np.arange(0.0, 360.0, 10.0))
 OXFORD_TAU_S, OXFORD_TAU_C = 3.0, 0.5
 OXFORD_C1, OXFORD_C2, OXFORD_C3 = 1e6, 1e3, 1.0
 OXFORD_INITIAL_STALENESS = 5.0  # s
+
+
+class ReferenceRule(Protocol):
+    """What a gaze planner delegates to under the reference profile."""
+
+    def yaw_rate(self, req: GazeRequest) -> float: ...
+
+    def reset(self) -> None: ...
 
 
 def toward(yaw: float, desired: float, limits: GazeLimits) -> float:
@@ -202,7 +213,9 @@ class _Fixed:
 
 
 class _Stateless:
-    def __init__(self, rule, limits: GazeLimits) -> None:
+    def __init__(
+        self, rule: Callable[[GazeRequest, GazeLimits], float], limits: GazeLimits
+    ) -> None:
         self.rule, self.limits = rule, limits
 
     def yaw_rate(self, req: GazeRequest) -> float:
@@ -212,8 +225,8 @@ class _Stateless:
         pass
 
 
-def reference_rule(name: str, limits: GazeLimits):
-    """The reference code's rule for gaze planner `name` (an object with yaw_rate, reset)."""
+def reference_rule(name: str, limits: GazeLimits) -> ReferenceRule:
+    """The reference code's rule for gaze planner `name`."""
     if name == "fullrange":
         return _Fixed(0.0)
     if name == "rotating":
