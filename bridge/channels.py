@@ -2,18 +2,17 @@
 
 Layout of a flight log (one MCAP file per flight, zstd chunks, summary index at the end):
 
-- `swerve/<v>/<key>` for every Zenoh key of DESIGN.md (perception/scan, perception/detections,
-  sim/truth, fmu/out/vehicle_odometry, fmu/out/vehicle_status, fmu/in/trajectory_setpoint,
-  fmu/in/vehicle_command, autonomy/plan): JSON with the JSON Schema of `bridge.schemas`.
-- PX4's ROS 2 topics as they crossed Zenoh (`/fmu/out/vehicle_status_v1`, ...; with the
-  vehicle's namespace, `/px4_1/fmu/...`): the CDR bytes with the type's `ros2msg` schema
-  (`px4_msgs/msg/VehicleStatus`), as rosbag2 writes MCAP, so rosbags, `ros2 bag` and
-  Foxglove read them as ROS 2 messages.
+- Every ROS 2 topic of the flight as it crossed Zenoh: PX4's (`/fmu/out/vehicle_status_v1`,
+  ...) and swerve's (`/swerve/perception/scan`, `/swerve/perception/detections`,
+  `/swerve/sim/truth`, `/swerve/autonomy/plan`, `/swerve/autonomy/path`, `/tf`), with the
+  vehicle's namespace (`/px4_1/...`): the CDR bytes with the type's `ros2msg` schema
+  (`px4_msgs/msg/VehicleStatus`, `sensor_msgs/msg/LaserScan`, `swerve_msgs/msg/SimTruth`),
+  as rosbag2 writes MCAP, so rosbags, `ros2 bag` and Foxglove read them as ROS 2 messages.
 - `/mavlink`: raw MAVLink 2 frames, both directions, one frame per message; channel metadata
   names the dialect. `/scenario`: the scenario as run (JSON).
 - `/viz/map`, `/viz/obstacles`, `/viz/vehicle`, `/viz/sensor`, `/viz/plan`
-  (foxglove.SceneUpdate), `/tf` (foxglove.FrameTransform), `/viz/vehicle_pose`
-  (foxglove.PoseInFrame): protobuf, schemas from foxglove-sdk, for Foxglove's 3D panel.
+  (foxglove.SceneUpdate), `/viz/vehicle_pose` (foxglove.PoseInFrame): protobuf, schemas from
+  foxglove-sdk, for Foxglove's 3D panel; their frames on `/tf` (world -> map -> base_link).
 - Metadata `swerve` (swerve_version, format_version, vehicle, command_line, seed, planner,
   gaze), `swerve.result` (what the flying process concluded), `swerve.recorder` (messages,
   bytes, drops per channel).
@@ -27,7 +26,6 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from bridge.errors import SwerveError
-from bridge.schemas.registry import TOPICS, split_key, topic_schema
 
 MAVLINK_TOPIC = "/mavlink"
 SCENARIO_TOPIC = "/scenario"
@@ -65,24 +63,6 @@ class Sink(Protocol):
     def flush(self) -> None: ...
 
     def close(self) -> None: ...
-
-
-def zenoh_channel(key: str) -> ChannelSpec:
-    """The channel of a Zenoh key: its JSON Schema if the key is known, else schemaless JSON."""
-    try:
-        _vehicle, suffix = split_key(key)
-    except SwerveError:
-        suffix = ""
-    if suffix not in TOPICS:
-        return ChannelSpec(topic=key, message_encoding="json")
-    schema = topic_schema(suffix)
-    return ChannelSpec(
-        topic=key,
-        message_encoding="json",
-        schema_name=schema.name,
-        schema_encoding="jsonschema",
-        schema_data=schema.data,
-    )
 
 
 def ros2_channel(topic: str, ros_type: str) -> ChannelSpec:
