@@ -25,8 +25,6 @@ import json
 from dataclasses import dataclass
 from typing import Protocol
 
-from bridge.errors import SwerveError
-
 MAVLINK_TOPIC = "/mavlink"
 SCENARIO_TOPIC = "/scenario"
 FORMAT_VERSION = 3
