@@ -8,11 +8,14 @@ Layout of a flight log (one MCAP file per flight, zstd chunks, summary index at 
   vehicle's namespace (`/px4_1/...`): the CDR bytes with the type's `ros2msg` schema
   (`px4_msgs/msg/VehicleStatus`, `sensor_msgs/msg/LaserScan`, `swerve_msgs/msg/SimTruth`),
   as rosbag2 writes MCAP, so rosbags, `ros2 bag` and Foxglove read them as ROS 2 messages.
-- `/mavlink`: raw MAVLink 2 frames, both directions, one frame per message; channel metadata
-  names the dialect. `/scenario`: the scenario as run (JSON).
+- `/mavlink`: raw MAVLink 2 frames, both directions, one frame per message
+  (`swerve_msgs/msg/MavlinkFrame`); channel metadata names the dialect. `/scenario`: the
+  scenario as run, its JSON in a `std_msgs/msg/String`.
 - `/viz/map`, `/viz/obstacles`, `/viz/vehicle`, `/viz/sensor`, `/viz/plan`
-  (foxglove.SceneUpdate), `/viz/vehicle_pose` (foxglove.PoseInFrame): protobuf, schemas from
-  foxglove-sdk, for Foxglove's 3D panel; their frames on `/tf` (world -> map -> base_link).
+  (visualization_msgs/MarkerArray), `/viz/vehicle_pose` (geometry_msgs/PoseStamped), for
+  Foxglove's 3D panel; their frames on `/tf` (world -> map -> base_link).
+- Every channel is a ROS 2 topic (CDR, `ros2msg` schema) and the MCAP profile is `ros2`: a
+  log is a ROS 2 bag.
 - Metadata `swerve` (swerve_version, format_version, vehicle, command_line, seed, planner,
   gaze), `swerve.result` (what the flying process concluded), `swerve.recorder` (messages,
   bytes, drops per channel).
@@ -21,8 +24,7 @@ Layout of a flight log (one MCAP file per flight, zstd chunks, summary index at 
 
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 MAVLINK_TOPIC = "/mavlink"
@@ -76,13 +78,36 @@ def ros2_channel(topic: str, ros_type: str) -> ChannelSpec:
     )
 
 
+MAVLINK_TYPE = "swerve_msgs/msg/MavlinkFrame"
+SCENARIO_TYPE = "std_msgs/msg/String"
+
+
 def mavlink_channel(dialect: str = "common") -> ChannelSpec:
     """Raw MAVLink 2 frames, one frame per message; decode with the named dialect."""
-    return ChannelSpec(
-        topic=MAVLINK_TOPIC,
-        message_encoding="mavlink",
+    return replace(
+        ros2_channel(MAVLINK_TOPIC, MAVLINK_TYPE),
         metadata=(("dialect", dialect), ("mavlink_version", "2.0"), ("framing", "frame")),
     )
+
+
+def mavlink_cdr(frame: bytes) -> bytes:
+    """A MavlinkFrame's CDR: the frame as its `uint8[]`."""
+    return b"\x00\x01\x00\x00" + len(frame).to_bytes(4, "little") + frame
+
+
+def string_cdr(text: str) -> bytes:
+    """A std_msgs/String's CDR."""
+    raw = text.encode()
+    return b"\x00\x01\x00\x00" + (len(raw) + 1).to_bytes(4, "little") + raw + b"\x00"
+
+
+def unwrap_cdr(data: bytes, string: bool = False) -> bytes:
+    """The bytes of a MavlinkFrame (or, `string`, a std_msgs/String without its NUL); a
+    payload of the older layouts (a raw frame, starting 0xFD; JSON) as it is."""
+    if len(data) < 8 or data[:4] != b"\x00\x01\x00\x00":
+        return data
+    n = int.from_bytes(data[4:8], "little")
+    return data[8 : 8 + n - 1] if string else data[8 : 8 + n]
 
 
 def _object(**fields: object) -> dict[str, object]:
@@ -92,6 +117,7 @@ def _object(**fields: object) -> dict[str, object]:
 
 
 _XY = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
+# The JSON inside /scenario's std_msgs/String (scenario YAML keys of DESIGN.md)
 SCENARIO_SCHEMA = {
     "title": "swerve.Scenario",
     "description": "The scenario as run (scenario YAML keys of DESIGN.md)",
@@ -137,10 +163,5 @@ SCENARIO_SCHEMA = {
 
 
 def scenario_channel() -> ChannelSpec:
-    return ChannelSpec(
-        topic=SCENARIO_TOPIC,
-        message_encoding="json",
-        schema_name=str(SCENARIO_SCHEMA["title"]),
-        schema_encoding="jsonschema",
-        schema_data=json.dumps(SCENARIO_SCHEMA, separators=(",", ":")).encode(),
-    )
+    """The scenario as run: its JSON (`SCENARIO_SCHEMA`'s keys) in a std_msgs/String."""
+    return ros2_channel(SCENARIO_TOPIC, SCENARIO_TYPE)

@@ -1,10 +1,12 @@
-"""Foxglove views of a flight: well-known visual messages, and the live WebSocket server.
+"""Foxglove views of a flight: ROS 2 visualization messages, and the live WebSocket server.
 
-The schemas come from the installed `foxglove-sdk` (`foxglove.messages`, protobuf), never
-hand-copied. Frames: `world` is Foxglove's z-up root (ENU); `map` is the swerve map frame as
-PX4 would have it (x north, y east, z down, origin at the map corner), a fixed rotation of
-`world`; `base_link` is the vehicle (FRD). Obstacles are drawn as cylinders from the ground
-to twice the flight altitude, so the top-down view matches the 2D world.
+The scenes are `visualization_msgs/MarkerArray`, the pose `geometry_msgs/PoseStamped`, the
+frames `tf2_msgs/TFMessage` (`bridge.ros2.markers`), all CDR with ROS 2 Jazzy's definitions,
+which Foxglove's 3D panel draws and any ROS 2 tool reads. Frames: `world` is Foxglove's z-up
+root (ENU); `map` is the swerve map frame as PX4 would have it (x north, y east, z down,
+origin at the map corner), a fixed rotation of `world`; `base_link` is the vehicle (FRD).
+Obstacles are drawn as cylinders from the ground to twice the flight altitude, so the
+top-down view matches the 2D world.
 
 Live: `--foxglove [PORT]` serves the recorder's channels; in the Foxglove app choose "Open
 connection", "Foxglove WebSocket", `ws://127.0.0.1:8765`. A recorded `flight.mcap` opens
@@ -14,31 +16,12 @@ directly; set the 3D panel's display frame to `world`.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from foxglove.messages import (
-    ArrowPrimitive,
-    Color,
-    CubePrimitive,
-    CylinderPrimitive,
-    LinePrimitive,
-    LinePrimitiveLineType,
-    Point3,
-    Pose,
-    PoseInFrame,
-    Quaternion,
-    SceneEntity,
-    SceneUpdate,
-    SpherePrimitive,
-    Timestamp,
-    TriangleListPrimitive,
-    Vector3,
-)
-
-from bridge.channels import ChannelSpec, ros2_channel
+from bridge.channels import MAVLINK_TOPIC, ChannelSpec, ros2_channel
 from bridge.errors import SwerveError
+from bridge.ros2 import markers as mk
 from bridge.ros2.swervecdr import encode_transform
 from bridge.schemas.codec import SchemaDecodeError
 from bridge.schemas.plan import Plan
@@ -57,41 +40,23 @@ PLAN_TOPIC = "/viz/plan"
 TF_TOPIC = "/tf"
 POSE_TOPIC = "/viz/vehicle_pose"
 
-_TYPES: dict[str, Any] = {
-    MAP_TOPIC: SceneUpdate,
-    OBSTACLES_TOPIC: SceneUpdate,
-    VEHICLE_TOPIC: SceneUpdate,
-    SENSOR_TOPIC: SceneUpdate,
-    PLAN_TOPIC: SceneUpdate,
-    TF_TOPIC: None,
-    POSE_TOPIC: PoseInFrame,
+_TYPES: dict[str, str] = {
+    MAP_TOPIC: mk.MARKERS,
+    OBSTACLES_TOPIC: mk.MARKERS,
+    VEHICLE_TOPIC: mk.MARKERS,
+    SENSOR_TOPIC: mk.MARKERS,
+    PLAN_TOPIC: mk.MARKERS,
+    TF_TOPIC: "tf2_msgs/msg/TFMessage",
+    POSE_TOPIC: mk.POSE,
 }
 VISUAL_TOPICS: tuple[str, ...] = tuple(_TYPES)
-
-_OBSTACLE = Color(r=0.85, g=0.25, b=0.2, a=0.9)
-_STATIC = Color(r=0.45, g=0.45, b=0.5, a=1.0)
-_VEHICLE = Color(r=0.15, g=0.45, b=0.95, a=1.0)
-_SENSOR = Color(r=0.3, g=0.8, b=1.0, a=0.25)
-_PLAN = Color(r=0.1, g=0.8, b=0.3, a=1.0)
-_TRACK = Color(r=1.0, g=0.65, b=0.0, a=0.45)
-_GOAL = Color(r=1.0, g=0.85, b=0.0, a=1.0)
-# world (ENU, z up) <- map (NED): a half turn about the (1, 1, 0) axis.
-_MAP_IN_WORLD = Quaternion(x=math.sqrt(0.5), y=math.sqrt(0.5), z=0.0, w=0.0)
+# world (ENU, z up) <- map (NED): a half turn about the (1, 1, 0) axis (x, y, z, w).
+_MAP_IN_WORLD = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
 
 
 def visual_channel(topic: str) -> ChannelSpec:
-    """The channel of a visual topic, with the schema the Foxglove SDK ships (`/tf`: ROS 2's
-    tf2_msgs/TFMessage, the one channel a ROS 2 sensor's own transforms share)."""
-    if topic == TF_TOPIC:
-        return ros2_channel(topic, "tf2_msgs/msg/TFMessage")
-    schema = _TYPES[topic].get_schema()
-    return ChannelSpec(
-        topic=topic,
-        message_encoding="protobuf",
-        schema_name=schema.name,
-        schema_encoding=schema.encoding,
-        schema_data=bytes(schema.data),
-    )
+    """The channel of a visual topic: a ROS 2 type Foxglove's 3D panel draws, as CDR."""
+    return ros2_channel(topic, _TYPES[topic])
 
 
 @dataclass(frozen=True)
@@ -134,150 +99,81 @@ class SceneInfo:
             ) from None
 
 
-def timestamp(ns: int) -> Timestamp:
-    return Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
-
-
-def _yaw_quaternion(yaw: float) -> Quaternion:
-    """Rotation about the map frame's z (down): positive yaw turns north toward east."""
-    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0))
-
-
-def _pose(x: float, y: float, z: float, yaw: float = 0.0) -> Pose:
-    return Pose(position=Vector3(x=x, y=y, z=z), orientation=_yaw_quaternion(yaw))
-
-
-def _entity(ns: int, entity_id: str, **primitives: Any) -> SceneEntity:
-    return SceneEntity(timestamp=timestamp(ns), frame_id=MAP_FRAME, id=entity_id, **primitives)
-
-
-def _discs(
-    xy: Sequence[Sequence[float]],
-    radii: Sequence[float],
-    height: float,
-    color: Color,
-    z: float | None = None,
-) -> list[CylinderPrimitive]:
-    """Upright cylinders; centred at `z`, or standing on the ground if not given."""
-    centre = -height / 2.0 if z is None else z
-    return [
-        CylinderPrimitive(
-            pose=_pose(float(p[0]), float(p[1]), centre),
-            size=Vector3(x=2.0 * float(r), y=2.0 * float(r), z=height),
-            bottom_scale=1.0,
-            top_scale=1.0,
-            color=color,
-        )
-        for p, r in zip(xy, radii, strict=True)
-    ]
-
-
-def map_scene(info: SceneInfo, ns: int) -> SceneUpdate:
+def map_scene(info: SceneInfo, ns: int) -> bytes:
     """Static blocks, the map border and the goal."""
     height = 2.0 * info.altitude
-    cubes = [
-        CubePrimitive(
-            pose=_pose((x0 + x1) / 2.0, (y0 + y1) / 2.0, -height / 2.0),
-            size=Vector3(x=x1 - x0, y=y1 - y0, z=height),
-            color=_STATIC,
-        )
-        for x0, y0, x1, y1 in info.static
-    ]
     w, h = info.size
-    border = LinePrimitive(
-        type=LinePrimitiveLineType.LineLoop,
-        thickness=0.15,
-        points=[Point3(x=x, y=y, z=0.0) for x, y in ((0, 0), (w, 0), (w, h), (0, h))],
-        color=_STATIC,
-    )
-    goal = SpherePrimitive(
-        pose=_pose(info.goal[0], info.goal[1], -info.altitude),
-        size=Vector3(x=0.8, y=0.8, z=0.8),
-        color=_GOAL,
-    )
-    entity = _entity(ns, "map", cubes=cubes, lines=[border], spheres=[goal])
-    return SceneUpdate(entities=[entity])
+    markers = [mk.box(ns, "static", i, rect, height) for i, rect in enumerate(info.static)]
+    border = ((0, 0), (w, 0), (w, h), (0, h), (0, 0))
+    markers.append(mk.line(ns, "border", border, 0.0, mk.STATIC, 0.15))
+    markers.append(mk.sphere(ns, "goal", info.goal[0], info.goal[1], -info.altitude, 0.8, mk.GOAL))
+    return mk.array(markers, ns, ("static", "border", "goal"))
 
 
-def obstacles_scene(truth: SimTruth, info: SceneInfo, ns: int) -> SceneUpdate:
-    cylinders = _discs(
+def obstacles_scene(truth: SimTruth, info: SceneInfo, ns: int) -> bytes:
+    cylinders = mk.discs(
+        ns,
+        "obstacles",
         truth.obstacle_positions.tolist(),
         truth.obstacle_radii.tolist(),
         2.0 * info.altitude,
-        _OBSTACLE,
+        mk.OBSTACLE,
     )
-    return SceneUpdate(entities=[_entity(ns, "obstacles", cylinders=cylinders)])
+    return mk.array(cylinders, ns, ("obstacles",))
 
 
-def vehicle_scene(truth: SimTruth, ns: int) -> SceneUpdate:
+def vehicle_scene(truth: SimTruth, ns: int) -> bytes:
     v = truth.vehicle
     z = -v.altitude
-    body = _discs([v.position], [v.radius], 0.3, _VEHICLE, z)
-    heading = ArrowPrimitive(
-        pose=_pose(v.position[0], v.position[1], z, v.yaw),
-        shaft_length=1.5 * v.radius,
-        shaft_diameter=0.15,
-        head_length=0.5,
-        head_diameter=0.4,
-        color=_VEHICLE,
-    )
-    return SceneUpdate(entities=[_entity(ns, "vehicle", cylinders=body, arrows=[heading])])
+    body = mk.discs(ns, "vehicle", [v.position], [v.radius], 0.3, mk.VEHICLE, z)
+    heading = mk.arrow(ns, "heading", v.position[0], v.position[1], z, v.yaw, 1.5 * v.radius)
+    return mk.array([*body, heading], ns, ("vehicle", "heading"))
 
 
-def sensor_scene(truth: SimTruth, info: SceneInfo, ns: int, segments: int = 24) -> SceneUpdate:
+def sensor_scene(truth: SimTruth, info: SceneInfo, ns: int, segments: int = 24) -> bytes:
     """The field of view as a translucent fan at flight altitude."""
     v = truth.vehicle
     half = math.radians(min(info.fov_deg, 360.0)) / 2.0
     z = -v.altitude
     rim = [
-        Point3(
-            x=v.position[0] + info.sensor_range * math.cos(v.yaw - half + 2 * half * i / segments),
-            y=v.position[1] + info.sensor_range * math.sin(v.yaw - half + 2 * half * i / segments),
-            z=z,
+        (
+            v.position[0] + info.sensor_range * math.cos(v.yaw - half + 2 * half * i / segments),
+            v.position[1] + info.sensor_range * math.sin(v.yaw - half + 2 * half * i / segments),
+            z,
         )
         for i in range(segments + 1)
     ]
-    centre = Point3(x=v.position[0], y=v.position[1], z=z)
+    centre = (v.position[0], v.position[1], z)
     points = [p for i in range(segments) for p in (centre, rim[i], rim[i + 1])]
-    fan = TriangleListPrimitive(points=points, color=_SENSOR)
-    return SceneUpdate(entities=[_entity(ns, "sensor", triangles=[fan])])
+    return mk.array([mk.triangles(ns, "sensor", points, mk.SENSOR)], ns, ("sensor",))
 
 
-def plan_scene(plan: Plan, info: SceneInfo, ns: int) -> SceneUpdate:
+def plan_scene(plan: Plan, info: SceneInfo, ns: int) -> bytes:
     """The planned trajectory and the obstacles the tracker believes in."""
     z = -info.altitude
-    line = LinePrimitive(
-        type=LinePrimitiveLineType.LineStrip,
-        thickness=0.12,
-        points=[Point3(x=float(x), y=float(y), z=z) for x, y in plan.positions.tolist()],
-        color=_PLAN,
+    line = mk.line(ns, "plan", plan.positions.tolist(), z, mk.PLAN, 0.12)
+    tracks = mk.discs(
+        ns, "tracks", plan.tracks.positions.tolist(), plan.tracks.radii.tolist(), 0.5, mk.TRACK, z
     )
-    tracks = _discs(plan.tracks.positions.tolist(), plan.tracks.radii.tolist(), 0.5, _TRACK, z)
-    entity = _entity(ns, "plan", lines=[line], cylinders=tracks)
-    return SceneUpdate(entities=[entity])
+    return mk.array([line, *tracks], ns, ("plan", "tracks"))
 
 
 def map_transform(ns: int) -> bytes:
     """world -> map as a tf2_msgs/TFMessage (CDR), the `/tf` of ROS 2 tools and Foxglove."""
-    q = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)  # as _MAP_IN_WORLD
-    return encode_transform(ns, WORLD_FRAME, MAP_FRAME, (0.0, 0.0, 0.0), q)
+    return encode_transform(ns, WORLD_FRAME, MAP_FRAME, (0.0, 0.0, 0.0), _MAP_IN_WORLD)
 
 
 def vehicle_transform(truth: SimTruth, ns: int, body: str = VEHICLE_FRAME) -> bytes:
     """map -> base_link at the truth's pose, as a tf2_msgs/TFMessage (CDR)."""
     v = truth.vehicle
-    q = (0.0, 0.0, math.sin(v.yaw / 2.0), math.cos(v.yaw / 2.0))  # as _yaw_quaternion
+    q = (0.0, 0.0, math.sin(v.yaw / 2.0), math.cos(v.yaw / 2.0))
     xyz = (v.position[0], v.position[1], -v.altitude)
     return encode_transform(ns, MAP_FRAME, body, xyz, q)
 
 
-def vehicle_pose(truth: SimTruth, ns: int) -> PoseInFrame:
+def vehicle_pose(truth: SimTruth, ns: int) -> bytes:
     v = truth.vehicle
-    return PoseInFrame(
-        timestamp=timestamp(ns),
-        frame_id=MAP_FRAME,
-        pose=_pose(v.position[0], v.position[1], -v.altitude, v.yaw),
-    )
+    return mk.pose_stamped(ns, v.position[0], v.position[1], -v.altitude, v.yaw)
 
 
 Visual = tuple[str, bytes]
@@ -305,7 +201,7 @@ class VisualDeriver:
             return []
         self._next_map = ns + self._map_period
         return [
-            (MAP_TOPIC, map_scene(self.info, ns).encode()),
+            (MAP_TOPIC, map_scene(self.info, ns)),
             (TF_TOPIC, map_transform(ns)),
         ]
 
@@ -326,15 +222,15 @@ class VisualDeriver:
     def on_truth(self, truth: SimTruth, ns: int) -> list[Visual]:
         return [
             *self._map(ns),
-            (OBSTACLES_TOPIC, obstacles_scene(truth, self.info, ns).encode()),
-            (VEHICLE_TOPIC, vehicle_scene(truth, ns).encode()),
-            (SENSOR_TOPIC, sensor_scene(truth, self.info, ns).encode()),
+            (OBSTACLES_TOPIC, obstacles_scene(truth, self.info, ns)),
+            (VEHICLE_TOPIC, vehicle_scene(truth, ns)),
+            (SENSOR_TOPIC, sensor_scene(truth, self.info, ns)),
             (TF_TOPIC, vehicle_transform(truth, ns)),
-            (POSE_TOPIC, vehicle_pose(truth, ns).encode()),
+            (POSE_TOPIC, vehicle_pose(truth, ns)),
         ]
 
     def on_plan(self, plan: Plan, ns: int) -> list[Visual]:
-        return [(PLAN_TOPIC, plan_scene(plan, self.info, ns).encode())]
+        return [(PLAN_TOPIC, plan_scene(plan, self.info, ns))]
 
     def on_message(self, suffix: str, payload: bytes, ns: int) -> list[Visual]:
         """Visuals for one Zenoh payload (`suffix` relative to the vehicle namespace)."""
@@ -351,8 +247,7 @@ class VisualDeriver:
 class LiveView:
     """A Foxglove WebSocket server (foxglove-sdk) serving the recorder's channels live.
 
-    A `Sink` like the MCAP file: channels without a schema Foxglove can decode (`/mavlink`)
-    are not served.
+    A `Sink` like the MCAP file; the raw `/mavlink` frames are not served.
     """
 
     def __init__(self, port: int = 8765, host: str = "127.0.0.1", name: str = "swerve") -> None:
@@ -370,7 +265,7 @@ class LiveView:
         self.port: int = self._server.port
 
     def add_channel(self, spec: ChannelSpec) -> int | None:
-        if not spec.schema_encoding and spec.message_encoding != "json":
+        if spec.topic == MAVLINK_TOPIC:  # raw telemetry at ~300 frames/s: nothing draws it
             return None
         schema = (
             self._foxglove.Schema(

@@ -35,9 +35,11 @@ from bridge.channels import (
     SCENARIO_TOPIC,
     ChannelSpec,
     Sink,
+    mavlink_cdr,
     mavlink_channel,
     ros2_channel,
     scenario_channel,
+    string_cdr,
 )
 from bridge.errors import SwerveError
 from bridge.foxglove import VisualDeriver, visual_channel
@@ -119,7 +121,7 @@ class McapSink:
         *,
         chunk_size: int = 256 * 1024,
         compression: str = "zstd",
-        profile: str = "",
+        profile: str = "ros2",
     ) -> None:
         self.path = Path(path)
         try:
@@ -135,6 +137,7 @@ class McapSink:
             chunk_size=chunk_size,
             compression=_COMPRESSION[compression] or CompressionType.NONE,
         )
+        # the ros2 profile: every channel is a ROS 2 topic (CDR, ros2msg), as rosbag2 writes
         self._writer.start(profile=profile, library=f"swerve {swerve_version()}")
         self._schemas: dict[tuple[str, str, bytes], int] = {}
         self._written_at = 0
@@ -407,9 +410,9 @@ class Recorder:
             if self._deriver is not None and ros_type in _VISUAL_TYPES:
                 self._write_visuals(self._deriver.on_ros2(ros_type, data, t), t, wall)
         elif kind == _MAVLINK:
-            self._write(key, self._mavlink_spec, payload, log_time or 0, wall)
+            self._write(key, self._mavlink_spec, mavlink_cdr(payload), log_time or 0, wall)
         elif kind == _SCENARIO:
-            data = json.dumps(payload, separators=(",", ":")).encode()
+            data = string_cdr(json.dumps(payload, separators=(",", ":")))
             t = log_time or 0
             self._write(key, _scenario_spec, data, t, wall)
             if self._deriver is not None:

@@ -27,6 +27,7 @@ from bridge.channels import (
     METADATA_NAME,
     RESULT_METADATA_NAME,
     SCENARIO_TOPIC,
+    unwrap_cdr,
 )
 from bridge.errors import SwerveError
 from bridge.ros2.fmu import MODE_NAMES
@@ -317,6 +318,10 @@ def load_flight(path: str | Path, *, scans: bool = False) -> FlightLog:
             if not (status and setpoint):
                 topics.append(MAVLINK_TOPIC)  # modes or setpoints only on the wire
             records = _collect(reader, f, summary, topics)
+            for topic in (SCENARIO_TOPIC, MAVLINK_TOPIC):  # format 3: inside ROS 2 messages
+                if topic in cdr and topic in records:
+                    string = topic == SCENARIO_TOPIC
+                    records[topic] = [(t, unwrap_cdr(d, string)) for t, d in records[topic]]
     except SwerveError:
         raise
     except Exception as exc:  # the mcap reader has no single error type for corrupt data

@@ -28,6 +28,7 @@ from bridge.foxglove import (
 )
 from bridge.recorder import Recorder, RecordingInfo
 from bridge.ros2.swervecdr import decode_tf, decode_truth
+from bridge.ros2.types import decode, message_definition
 from bridge.schemas import Plan, SimTruth, TrackedObstacles, VehicleTruth
 from bridge.schemas.registry import PLAN, TRUTH
 
@@ -45,16 +46,30 @@ def has_double(data: bytes, value: float) -> bool:
     return struct.pack("<d", value) in data
 
 
-def test_visual_channels_use_the_sdk_schemas() -> None:
-    for topic in set(VISUAL_TOPICS) - {TF_TOPIC}:
+def test_visual_channels_are_ros2_types_foxglove_draws() -> None:
+    for topic in VISUAL_TOPICS:
         spec = visual_channel(topic)
-        assert spec.message_encoding == "protobuf" and spec.schema_encoding == "protobuf"
-        assert spec.schema_name.startswith("foxglove.") and len(spec.schema_data) > 100
-    tf = visual_channel(TF_TOPIC)  # shared with the scans' own poses: ROS 2's
-    assert (tf.message_encoding, tf.schema_encoding) == ("cdr", "ros2msg")
-    assert tf.schema_name == "tf2_msgs/msg/TFMessage"
-    assert visual_channel(POSE_TOPIC).schema_name == "foxglove.PoseInFrame"
-    assert visual_channel(OBSTACLES_TOPIC).schema_name == "foxglove.SceneUpdate"
+        assert (spec.message_encoding, spec.schema_encoding) == ("cdr", "ros2msg")
+        assert spec.schema_data.decode() == message_definition(spec.schema_name)
+    assert visual_channel(TF_TOPIC).schema_name == "tf2_msgs/msg/TFMessage"
+    assert visual_channel(POSE_TOPIC).schema_name == "geometry_msgs/msg/PoseStamped"
+    assert visual_channel(OBSTACLES_TOPIC).schema_name == "visualization_msgs/msg/MarkerArray"
+
+
+def test_obstacles_are_cylinder_markers_replacing_the_last_cycle() -> None:
+    visuals = dict(VisualDeriver().on_truth(TRUTH_MSG, 2_000_000_000))
+    markers = decode(visuals[OBSTACLES_TOPIC], "visualization_msgs/msg/MarkerArray").markers
+    assert markers[0].action == 3 and markers[0].ns == "obstacles"  # DELETEALL first
+    cylinders = markers[1:]
+    assert [m.type for m in cylinders] == [3, 3] and [m.id for m in cylinders] == [0, 1]
+    assert [m.header.frame_id for m in cylinders] == ["map", "map"]
+    assert [(m.pose.position.x, m.pose.position.y) for m in cylinders] == [
+        (10.125, 11.375),
+        (20.625, 30.875),
+    ]
+    assert [m.scale.x for m in cylinders] == [2.0, 3.0]
+    pose = decode(visuals[POSE_TOPIC], "geometry_msgs/msg/PoseStamped")
+    assert (pose.pose.position.x, pose.pose.position.z) == (4.25, -3.0)
 
 
 def test_truth_becomes_obstacles_vehicle_sensor_and_frames() -> None:
@@ -141,8 +156,8 @@ def test_live_server_serves_recorder_channels(tmp_path: Path) -> None:
             truth_channel = channels["/swerve/sim/truth"]
             assert truth_channel["schemaName"] == "swerve_msgs/msg/SimTruth"
             assert truth_channel["encoding"] == "cdr"
-            assert channels[OBSTACLES_TOPIC]["schemaName"] == "foxglove.SceneUpdate"
-            assert "/mavlink" not in channels
+            assert channels[OBSTACLES_TOPIC]["schemaName"] == "visualization_msgs/msg/MarkerArray"
+            assert "/mavlink" not in channels  # raw telemetry: not served live
             request = {"id": 7, "channelId": truth_channel["id"]}
             ws.send(json.dumps({"op": "subscribe", "subscriptions": [request]}))
             decoded = None

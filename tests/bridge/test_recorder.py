@@ -16,7 +16,7 @@ import pytest
 from mcap.reader import make_reader
 from synthetic_flight import FlightScript, fly
 
-from bridge.channels import FORMAT_VERSION, MAVLINK_TOPIC, SCENARIO_TOPIC
+from bridge.channels import FORMAT_VERSION, MAVLINK_TOPIC, SCENARIO_TOPIC, unwrap_cdr
 from bridge.errors import SwerveError
 from bridge.recorder import McapSink, Recorder, RecordingInfo
 from bridge.recover import recover
@@ -94,12 +94,29 @@ def test_every_channel_with_its_schema(recorded: tuple) -> None:
         assert schema.data.decode() == message_definition(ros_type)
     assert not any(topic.startswith("swerve/") for topic in channels)  # no JSON keys
     mav, mav_schema = channels[MAVLINK_TOPIC]
-    assert mav_schema is None and mav.metadata["dialect"] == "common"
-    assert channels[SCENARIO_TOPIC][1].name == "swerve.Scenario"
+    assert mav_schema.name == "swerve_msgs/msg/MavlinkFrame" and mav.metadata["dialect"] == "common"
+    assert channels[SCENARIO_TOPIC][1].name == "std_msgs/msg/String"
     for topic in ("/viz/obstacles", "/viz/vehicle", "/viz/sensor", "/viz/plan", "/viz/map"):
-        assert channels[topic][1].name == "foxglove.SceneUpdate"
-        assert channels[topic][1].encoding == "protobuf"
-    assert channels["/viz/vehicle_pose"][1].name == "foxglove.PoseInFrame"
+        assert channels[topic][1].name == "visualization_msgs/msg/MarkerArray"
+    assert channels["/viz/vehicle_pose"][1].name == "geometry_msgs/msg/PoseStamped"
+    # every channel a ROS 2 topic: the file is a ROS 2 bag
+    assert {(c.message_encoding, s.encoding) for c, s in channels.values()} == {("cdr", "ros2msg")}
+
+
+def test_rosbags_anyreader_opens_the_log_and_decodes_every_message(recorded: tuple) -> None:
+    """An independent reader: rosbags, with only the definitions the file carries."""
+    from rosbags.highlevel import AnyReader
+
+    path = recorded[0]
+    _channels, messages, _metadata = read_all(path)
+    with AnyReader([path]) as reader:
+        count = 0
+        for connection, _t, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            count += 1
+        topics = {c.topic for c in reader.connections}
+    assert count == len(messages) > 500
+    assert {"/swerve/sim/truth", "/swerve/perception/scan", "/tf", MAVLINK_TOPIC} <= topics
 
 
 def test_times_payloads_and_metadata(recorded: tuple) -> None:
@@ -110,9 +127,10 @@ def test_times_payloads_and_metadata(recorded: tuple) -> None:
     for message in truths:
         assert message.log_time == round(decode_truth(message.data).stamp * 1e9)
         assert wall0 <= message.publish_time <= wall1
-    assert [m.data for topic, m in messages if topic == MAVLINK_TOPIC] == frames
+    recorded = [unwrap_cdr(m.data) for topic, m in messages if topic == MAVLINK_TOPIC]
+    assert recorded == frames
     scenario = [m for topic, m in messages if topic == SCENARIO_TOPIC]
-    assert parse_scenario(json.loads(scenario[0].data)) == SCENARIO
+    assert parse_scenario(json.loads(unwrap_cdr(scenario[0].data, string=True))) == SCENARIO
     swerve = metadata["swerve"]
     assert swerve["seed"] == "3" and swerve["planner"] == "scripted"
     assert swerve["command_line"] == "swerve test"

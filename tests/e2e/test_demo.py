@@ -38,6 +38,7 @@ def test_demo_flies_the_built_in_scenario_and_writes_log_and_picture(tmp_path) -
     with (out / "flight.mcap").open("rb") as f:
         summary = make_reader(f).get_summary()
     topics = {c.topic for c in summary.channels.values()}
-    assert {"swerve/v25/sim/truth", "swerve/v25/perception/scan", "/mavlink"} <= topics
-    truth = next(c.id for c in summary.channels.values() if c.topic == "swerve/v25/sim/truth")
+    truth_topic, scan_topic = "/px4_25/swerve/sim/truth", "/px4_25/swerve/perception/scan"
+    assert {truth_topic, scan_topic, "/mavlink"} <= topics
+    truth = next(c.id for c in summary.channels.values() if c.topic == truth_topic)
     assert summary.statistics.channel_message_counts[truth] > 100

@@ -17,6 +17,7 @@ import yaml
 from mcap.reader import make_reader
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.channels import unwrap_cdr
 from bridge.ros2.swervecdr import decode_truth
 from bridge.ros2.topics import (
     DETECTIONS,
@@ -116,6 +117,22 @@ def test_every_channel_present_with_its_schema(flight: tuple[Path, dict]) -> Non
     assert counts[channels["/viz/obstacles"].id] > 10
 
 
+def test_rosbags_opens_the_flight_log_and_decodes_every_message(flight) -> None:
+    """rosbags' AnyReader (an independent ROS 2 bag reader, with only the definitions the
+    file carries) opens a real recorded flight, and every message decodes."""
+    from rosbags.highlevel import AnyReader
+
+    summary, messages = _read(flight[0])
+    with AnyReader([flight[0]]) as reader:
+        decoded = [reader.deserialize(raw, c.msgtype) for c, _t, raw in reader.messages()]
+        types = {c.topic: c.msgtype for c in reader.connections}
+    assert len(decoded) == len(messages) == summary.statistics.message_count
+    graph = Graph.for_instance(INSTANCE)
+    assert types[graph.topic_name(SCAN)] == "sensor_msgs/msg/LaserScan"
+    assert types["/viz/obstacles"] == "visualization_msgs/msg/MarkerArray"
+    assert types["/mavlink"] == "swerve_msgs/msg/MavlinkFrame"
+
+
 def _independent(path: Path, goal_tolerance: float) -> tuple[float, float]:
     """Path length and min clearance from /sim/truth, the window found with pymavlink: from
     the accepted DO_SET_MODE that the first OFFBOARD heartbeat (1 Hz) confirms."""
@@ -125,7 +142,7 @@ def _independent(path: Path, goal_tolerance: float) -> tuple[float, float]:
     for topic, message in messages:
         if topic == "/mavlink" and math.isinf(offboard):
             t = message.log_time * 1e-9
-            for msg in parser.parse_buffer(bytearray(message.data)) or []:
+            for msg in parser.parse_buffer(bytearray(unwrap_cdr(message.data))) or []:
                 if msg.get_srcComponent() != 1:
                     continue
                 if msg.get_type() == "COMMAND_ACK" and msg.command == 176 and msg.result == 0:

@@ -10,6 +10,8 @@ import time
 from mcap.reader import make_reader
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.channels import unwrap_cdr
+
 INSTANCE = 90
 
 
@@ -34,7 +36,7 @@ def test_sitl_records_mavlink_truth_and_scenario(tmp_path):
             c.topic: summary.statistics.channel_message_counts.get(c.id, 0)
             for c in summary.channels.values()
         }
-        frames = [m.data for _, c, m in reader.iter_messages(topics=["/mavlink"])]
+        frames = [unwrap_cdr(m.data) for _, c, m in reader.iter_messages(topics=["/mavlink"])]
     truth, scan = f"/px4_{INSTANCE}/swerve/sim/truth", f"/px4_{INSTANCE}/swerve/perception/scan"
     assert {"/mavlink", "/scenario", truth, scan} <= set(counts)
     assert counts[truth] > 10 and counts[scan] > 10

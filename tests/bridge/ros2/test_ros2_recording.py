@@ -2,10 +2,8 @@
 CDR bytes that crossed it, with ros2msg schemas. Two independent readers decode every ROS 2
 message: Foxglove's mcap-ros2-support decoder, and rosbags' CDR codec built from the
 definitions embedded in the file (not swerve's .msg files); swerve's flight reader takes
-modes, setpoints and odometry from them.
-
-(rosbags' AnyReader itself refuses the whole file: it reads every schema as ros2msg text,
-and a flight log also carries the Foxglove protobuf and JSON-schema channels.)"""
+modes, setpoints and odometry from them. (rosbags' AnyReader on a whole log:
+tests/bridge/test_recorder.py and tests/e2e/test_recording.py.)"""
 
 from __future__ import annotations
 
