@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 import time
 
@@ -32,18 +33,19 @@ def _scenarios(count: int, planner: str, gaze: str):
     return out
 
 
-def _speed(scenarios, model: str) -> tuple[float, float, float]:
-    """(simulated s, wall s, ratio) over all scenarios on vehicle `model`."""
+def _speed(scenarios, model: str) -> tuple[float, float, float, float]:
+    """(simulated s, wall s, ratio, ratio per CPU second) over all scenarios on `model`."""
     from autonomy.closed_loop import run_closed_loop
 
     run_closed_loop(scenarios[0], vehicle=model)  # JIT compilation, off the clock
-    sim = wall = 0.0
+    sim = wall = cpu = 0.0
     for scenario in scenarios:
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = run_closed_loop(scenario, vehicle=model)
         wall += time.perf_counter() - start
+        cpu += time.process_time() - start_cpu
         sim += result.time
-    return sim, wall, sim / wall
+    return sim, wall, sim / wall, sim / cpu
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -54,12 +56,13 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args([] if argv is None else argv)
     scenarios = _scenarios(args.flights, args.planner, args.gaze)
     results = {m: _speed(scenarios, m) for m in ("px4", "kinematic")}
-    for model, (sim, wall, ratio) in results.items():
+    for model, (sim, wall, ratio, per_cpu) in results.items():
         print(f"closed loop, {args.gaze} + {args.planner}, {model} vehicle: {sim:.0f} s "
-              f"simulated in {wall:.1f} s wall = {ratio:.0f}x real time "
-              f"({len(scenarios)} flights)")  # fmt: skip
-    k, p = results["kinematic"][2], results["px4"][2]
-    print(f"  kinematic / px4: {k / p:.2f} (target: kinematic >= 200x)")
+              f"simulated in {wall:.1f} s wall = {ratio:.0f}x real time, {per_cpu:.0f}x per "
+              f"CPU second ({len(scenarios)} flights)")  # fmt: skip
+    k, p = results["kinematic"], results["px4"]
+    print(f"  kinematic / px4: {k[2] / p[2]:.2f} wall, {k[3] / p[3]:.2f} CPU "
+          f"(target: kinematic >= 200x; load average {os.getloadavg()[0]:.1f})")  # fmt: skip
 
 
 if __name__ == "__main__":
