@@ -38,6 +38,7 @@ ALIVE_CHECK_PERIOD = 0.5  # s between checks that the flying processes still run
 MAX_PENDING = 8  # missions accepted but not yet flying; the batch runner sends one at a time
 TRUTH_CATCH_UP_S = 10.0  # wall s a log waits for the truth of the flight's last instant
 TRUTH_STAMP_SLACK_NS = 500_000  # telemetry stamps are whole ms (time_boot_ms)
+NO_TRUTH_GRACE_S = 2.0  # wall s without any truth before a log is taken to have none
 
 
 @dataclass(frozen=True)
@@ -276,13 +277,18 @@ def await_truth(
     when the flight ends. Closing the log then would cut the flight's end off its ground
     truth (a flight whose truth ends before OFFBOARD scored as a 0 s success), and samples
     still on their way would reach the next flight's recorder. A recording with no truth at
-    all (no simulator publishes any) has nothing to wait for.
+    all (no simulator publishes any) has nothing to wait for, but "none yet" only means
+    "none" after a grace: on a loaded machine the recorder's thread may not have written the
+    first truth when the flight ends.
     """
     target = round(until * 1e9) - TRUTH_STAMP_SLACK_NS
-    deadline = time.monotonic() + timeout
+    began = time.monotonic()
+    deadline = began + timeout
     while True:
         newest = recorder.newest_truth()
-        if newest is None or newest >= target:
+        if newest is None and time.monotonic() - began >= min(NO_TRUTH_GRACE_S, timeout):
+            return True
+        if newest is not None and newest >= target:
             return True
         if time.monotonic() >= deadline:
             return False

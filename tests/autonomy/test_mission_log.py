@@ -108,3 +108,26 @@ def test_a_log_without_any_truth_does_not_wait(tmp_path: Path) -> None:
     assert await_truth(recorder, VEHICLE, until=3.0, timeout=20.0)
     assert time.monotonic() - began < 10.0
     recorder.close()
+
+
+def test_truth_not_yet_written_is_waited_for(link, tmp_path: Path) -> None:
+    """The first truth published but not yet written when the flight ends (the recorder's
+    thread is behind) is "none yet", not "none": the wait holds until it is in."""
+    path = tmp_path / "behind.mcap"
+    recorder, publisher = _recording(path, link)
+
+    def late() -> None:
+        time.sleep(0.5)
+        for t in np.round(np.arange(1, 31) * 0.1, 6):
+            publisher.put(_truth(float(t)))
+
+    thread = threading.Thread(target=late)
+    thread.start()
+    try:
+        assert recorder.newest_truth() is None
+        assert await_truth(recorder, VEHICLE, until=3.0, timeout=30.0)
+        assert recorder.newest_truth() is not None
+    finally:
+        thread.join()
+    recorder.close()
+    publisher.close()
