@@ -3,9 +3,10 @@
 `bench_lockstep` measures the transport of a null autonomy that parses the telemetry with
 pymavlink and decodes the perception frame. This one talks to the same traced `swerve sitl
 --lockstep` but reads only what answering needs straight from the bytes: the ODOMETRY
-timestamp from the MAVLink 2 framing, and each perception payload's stamp from the front of
-its JSON. What it measures is the SITL's side plus the wire, with the autonomy's decoding
-taken to zero: no codec work on that side can go below it.
+timestamp from the MAVLink 2 framing, and each perception sample's stamp from the front of
+its CDR (the scan, its `/tf` pose and the detections). What it measures is the SITL's side
+plus the wire, with the autonomy's decoding taken to zero: no codec work on that side can
+go below it.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import select
 import struct
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +22,6 @@ import zenoh
 from pymavlink.dialects.v20 import common as mavlink
 
 ODOMETRY = mavlink.MAVLINK_MSG_ID_ODOMETRY
-STAMP_PREFIX = b'{"stamp":'  # orjson writes the dataclass fields in order, stamp first
 
 
 def odometry_ms(datagram: bytes) -> int | None:
@@ -39,13 +40,12 @@ def odometry_ms(datagram: bytes) -> int | None:
     return found
 
 
-def payload_ms(payload: bytes) -> int | None:
-    if not payload.startswith(STAMP_PREFIX):
-        return None
-    try:
-        return round(float(payload[len(STAMP_PREFIX) : payload.index(b",")]) * 1000.0)
-    except ValueError:
-        return None
+def payload_ms(ros_type: str, payload: bytes) -> int | None:
+    """The stamp (ms) at the front of a perception sample's CDR, None if it has none."""
+    from bridge.ros2.swerve import stamp_of
+
+    ns = stamp_of(ros_type, payload)
+    return round(ns / 1e6) if ns > 0 else None
 
 
 def zero_decode_transport(scenario_path: Path, trace: Path, steps: int = 400) -> np.ndarray:
@@ -54,25 +54,31 @@ def zero_decode_transport(scenario_path: Path, trace: Path, steps: int = 400) ->
     from autonomy.link.wake import WakePipe
     from autonomy.node import LEAN_STREAMS
     from benchmarks.bench_lockstep import INSTANCE, ZENOH, _sitl, _stop, _transport
+    from bridge.ros2 import topics
+    from bridge.ros2.topics import Graph
     from bridge.zenoh import SessionConfig, open_session
     from sitl.endpoint import pack_v2
 
     link = MavlinkLink(f"udpin://127.0.0.1:{14540 + INSTANCE}")
     session = open_session(SessionConfig(connect=(ZENOH,)))
     wake, halves = WakePipe(), {}
+    graph = Graph.for_instance(INSTANCE)
+    frame_parts = (topics.SCAN, topics.TF, topics.DETECTIONS)
 
-    def on_sample(sample: zenoh.Sample) -> None:
-        ms = payload_ms(sample.payload.to_bytes())
+    def on_sample(ros_type: str, sample: zenoh.Sample) -> None:
+        ms = payload_ms(ros_type, sample.payload.to_bytes())
         if ms is not None:
             halves[ms] = halves.get(ms, 0) + 1
-            if halves[ms] == 2:  # scan and detections of that instant both in
+            if halves[ms] == len(frame_parts):  # the instant's scan, pose and detections
                 wake.notify()
 
     subs = [
-        session.declare_subscriber(f"swerve/v{INSTANCE}/perception/{name}",
-                                   zenoh.handlers.Callback(on_sample, indirect=False))
-        for name in ("scan", "detections")
-    ]  # fmt: skip
+        session.declare_subscriber(
+            graph.key(topic),
+            zenoh.handlers.Callback(partial(on_sample, topic.type), indirect=False),
+        )
+        for topic in frame_parts
+    ]
     sitl = _sitl(scenario_path, "--lockstep", "--lockstep-timeout", "10", trace=trace)
     sent: dict[int, int] = {}
     ready: dict[int, int] = {}

@@ -4,7 +4,11 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from benchmarks.zero_decode import odometry_ms, payload_ms
+from bridge.ros2 import swervecdr as sc
+from bridge.ros2 import topics
+from bridge.ros2.swerve import wire
 from bridge.schemas.perception import Detection, Detections, Scan
+from bridge.schemas.registry import DETECTIONS
 
 
 def _odometry(time_usec: int) -> mavlink.MAVLink_odometry_message:
@@ -37,7 +41,9 @@ def test_odometry_stamp_of_a_truncated_payload():
 
 def test_payload_stamps_of_real_messages():
     scan = Scan(12.3, (1.0, 2.0), np.zeros(3), np.ones(3), np.zeros(3, bool))
-    assert payload_ms(scan.to_json()) == 12300
-    assert payload_ms(Detections(0.1, (Detection((1.0, 2.0), 0.5),)).to_json()) == 100
-    assert payload_ms(b'{"other":1}') is None
-    assert payload_ms(b'{"stamp":x,') is None
+    assert payload_ms(topics.SCAN.type, sc.encode_scan(scan, 0.0, "base_link")) == 12300
+    tf = sc.encode_pose_tf(12.3, 1.0, 2.0, -3.0, 0.0, child="base_link")
+    assert payload_ms(topics.TF.type, tf) == 12300
+    detections = Detections(0.1, (Detection((1.0, 2.0), 0.5),))
+    assert payload_ms(topics.DETECTIONS.type, wire(DETECTIONS).encode(detections)) == 100
+    assert payload_ms(topics.SCAN.type, b"\x00\x01\x00\x00") is None

@@ -24,6 +24,8 @@ from contextlib import contextmanager
 from fly_support import Process, sitl_args, watch_truth, write_scenario
 from pymavlink.dialects.v20 import common as mavlink
 
+from bridge.ros2 import topics
+from bridge.ros2.topics import Graph
 from bridge.scenario import default_scenario
 from bridge.zenoh import Latest
 
@@ -155,7 +157,7 @@ def test_follow_stays_at_the_newest_pose_under_load_and_after_a_stall(tmp_path) 
         lambda sample: statuses.append(json.loads(sample.payload.to_bytes())),
     )
     truth_sub = session.declare_subscriber(
-        f"swerve/{vehicle}/sim/truth",
+        Graph.for_instance(LOADED_FOLLOWER).key(topics.TRUTH),
         lambda _s: seen.append(
             (time.monotonic(), truth.messages[-1].stamp if truth.messages else 0.0,
              pilot.vehicle_ms / 1000.0)

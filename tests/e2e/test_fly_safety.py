@@ -121,11 +121,16 @@ import sys, time
 from bridge.zenoh import SessionConfig, open_session
 source, target, hub, listen = sys.argv[1:5]
 session = open_session(SessionConfig(listen=(listen,), connect=(hub,)))
-pubs = {k: session.declare_publisher(f"swerve/{target}/perception/{k}")
-        for k in ("scan", "detections")}
+# The sensor's ROS 2 topics (the scan, its /tf pose, the detections) moved from one
+# vehicle's namespace to another's; the frame names are as long in both, so the CDR keeps
+# its layout with the namespace swapped.
+src, dst = f"/{source}/", f"/{target}/"
 def relay(sample):
-    pubs[str(sample.key_expr).rsplit("/", 1)[1]].put(sample.payload.to_bytes())
-sub = session.declare_subscriber(f"swerve/{source}/perception/*", relay)
+    key = str(sample.key_expr).replace(src, dst, 1)
+    data = sample.payload.to_bytes().replace(src[1:].encode(), dst[1:].encode())
+    attachment = None if sample.attachment is None else sample.attachment.to_bytes()
+    session.put(key, data, attachment=attachment)
+subs = [session.declare_subscriber(f"*{src}{k}/**", relay) for k in ("swerve/perception", "tf")]
 print("relay: up", flush=True)
 while True:
     time.sleep(1)
@@ -133,14 +138,14 @@ while True:
 
 
 def test_perception_lost_in_flight_brakes_and_holds(tmp_path) -> None:
-    # The sensor driver is a relay process (v24 -> v91) that dies mid-flight.
+    # The sensor driver is a relay process (/px4_24 -> /px4_91) that dies mid-flight.
     import subprocess
     import sys
 
     from fly_support import ENV, ROOT
 
     relay = subprocess.Popen(
-        [sys.executable, "-c", RELAY, f"v{INSTANCE}", "v91", ZENOH, "tcp/127.0.0.1:17597"],
+        [sys.executable, "-c", RELAY, f"px4_{INSTANCE}", "px4_91", ZENOH, "tcp/127.0.0.1:17597"],
         cwd=ROOT, env=ENV, stdout=subprocess.PIPE, text=True,
     )  # fmt: skip
     flight = _Flight(_scenario(tmp_path), zenoh_for_fly="tcp/127.0.0.1:17597")

@@ -11,6 +11,8 @@ from pathlib import Path
 import zenoh
 from sitl_support import ROOT, running_sitl
 
+from bridge.ros2 import topics
+from bridge.ros2.topics import Graph
 from bridge.scenario import default_scenario, scenario_to_json
 
 INSTANCE, GCS_PORT, PORT = 33, 14733, 17533
@@ -66,7 +68,8 @@ def test_only_an_operator_may_reset_the_world(tmp_path) -> None:
             _client(None, None),
         )
         seen: list[str] = []
-        sub = viewer.declare_subscriber(f"swerve/v{INSTANCE}/sim/truth", lambda s: seen.append(s))
+        truth_key = Graph.for_instance(INSTANCE).key(topics.TRUTH)  # rmw_zenoh's data key
+        sub = viewer.declare_subscriber(truth_key, lambda s: seen.append(s))
         try:
             deadline = time.monotonic() + 10.0
             while not seen and time.monotonic() < deadline:
