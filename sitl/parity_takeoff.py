@@ -21,7 +21,7 @@ from sitl.autopilot.autopilot import Autopilot
 from sitl.autopilot.commander import BOOT_TIME
 from sitl.autopilot.geo import Home
 from sitl.autopilot.streams import API_RATES
-from sitl.parity import SITL_PARAMS, Figures, Row, band
+from sitl.parity import SITL_PARAMS, Figures, Row, compare
 from sitl.simulation import Simulation
 
 TICK_US = 20_000  # the autopilot's 50 Hz loop, as the node runs it
@@ -105,10 +105,4 @@ def fly() -> dict[str, Figures]:
 
 def rows(swerve: dict[str, Figures]) -> list[Row]:
     """swerve's figures beside PX4's, with PX4's band."""
-    out = []
-    for test, runs in PX4.items():
-        for name in runs[0]:
-            values = [r[name] for r in runs]
-            lo, hi = band(name, values)
-            out.append(Row(test, name, tuple(values), lo, hi, swerve[test][name]))
-    return out
+    return compare(swerve, PX4)
