@@ -115,8 +115,10 @@ def test_truth_not_yet_written_is_waited_for(link, tmp_path: Path) -> None:
     thread is behind) is "none yet", not "none": the wait holds until it is in."""
     path = tmp_path / "behind.mcap"
     recorder, publisher = _recording(path, link)
+    checked = threading.Event()
 
     def late() -> None:
+        checked.wait(30.0)  # publish only once "none yet" was seen, however slow the machine
         time.sleep(0.5)
         for t in np.round(np.arange(1, 31) * 0.1, 6):
             publisher.put(_truth(float(t)))
@@ -125,6 +127,7 @@ def test_truth_not_yet_written_is_waited_for(link, tmp_path: Path) -> None:
     thread.start()
     try:
         assert recorder.newest_truth() is None
+        checked.set()
         assert await_truth(recorder, VEHICLE, until=3.0, timeout=30.0)
         assert recorder.newest_truth() is not None
     finally:
