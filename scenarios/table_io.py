@@ -8,7 +8,7 @@ from pathlib import Path
 from bridge.errors import SwerveError
 from scenarios.batch_metrics import DATASET_COPY, merge_rows
 from scenarios.datasets import Dataset, expand_maps, load_dataset
-from scenarios.runner.store import CSV_NAME, read_csv
+from scenarios.runner.store import CSV_NAME, FlightRow, read_csv
 from scenarios.table import Setting, TableRow, planner_table
 
 
@@ -33,12 +33,20 @@ def batch_table(
     if not path.exists():
         raise SwerveError(f"{path}: dataset file missing (or pass --dataset FILE)")
     settings = map_settings(load_dataset(path))
-    rows = read_csv(directory / CSV_NAME)
-    for other in also:
-        rows = merge_rows(rows, read_csv(other / CSV_NAME))
+    rows = batch_rows(directory, also)
     unknown = sorted({r.map_id for r in rows} - set(settings))
     if unknown:
         raise SwerveError(f"{directory / CSV_NAME}: map_id {unknown[0]} is not in {path}")
     if not rows:
         raise SwerveError(f"{directory / CSV_NAME}: no flights")
     return planner_table(rows, settings)
+
+
+def batch_rows(directory: Path, also: tuple[Path, ...] = ()) -> list[FlightRow]:
+    """The flights of the batch in `directory` (plus those of `also`, each trial once)."""
+    if not directory.is_dir():
+        raise SwerveError(f"{directory}: not a directory")
+    rows = read_csv(directory / CSV_NAME)
+    for other in also:
+        rows = merge_rows(rows, read_csv(other / CSV_NAME))
+    return rows
