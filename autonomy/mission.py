@@ -2,16 +2,15 @@
 
 `fly_once` wires the vehicle link, the perception feed, the avoidance stack and the optional
 MCAP recorder around one `FlightNode` run. `swerve fly` calls it once; `swerve fly --serve`
-answers missions on the Zenoh queryable `swerve/<v>/autonomy/mission` (a scenario plus the
-planner, gaze and log path; the outcome follows on `swerve/<v>/autonomy/result`), so a batch
-runner resets the simulator and flies trial after
-trial without starting a process per flight.
+serves the ROS 2 service `/swerve/autonomy/mission` (swerve_msgs/srv/Mission: a scenario
+plus the planner, gaze and log name; the outcome follows on the topic
+`/swerve/autonomy/result`), so a batch runner resets the simulator and flies trial after
+trial without starting a process per flight (`autonomy.mission_client` is its side).
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
 import queue
@@ -28,13 +27,14 @@ from typing import Any
 from autonomy.node import FlightResult
 from bridge.config import decode_json, encode_json
 from bridge.errors import SwerveError
+from bridge.ros2 import topics
+from bridge.ros2.types import build
 from bridge.scenario import Scenario, parse_scenario, scenario_to_dict
-from bridge.zenoh import vehicle_key
 
-MISSION_KEY = "autonomy/mission"
-ALIVE_KEY = "autonomy/alive"  # a liveliness token while the mission server is up
-RESULT_KEY = "autonomy/result"  # the outcome of each mission, with its id
-ALIVE_CHECK_PERIOD = 0.5  # s between checks that the flying processes still run
+MISSION_SOURCE = topics.MISSION.name  # how mission errors name their source
+MISSION_REQUEST = f"{topics.MISSION.type}_Request"
+MISSION_RESPONSE = f"{topics.MISSION.type}_Response"
+NODE_NAME = "swerve_mission"
 MAX_PENDING = 8  # missions accepted but not yet flying; the batch runner sends one at a time
 TRUTH_CATCH_UP_S = 10.0  # wall s a log waits for the truth of the flight's last instant
 TRUTH_STAMP_SLACK_NS = 500_000  # telemetry stamps are whole ms (time_boot_ms)
@@ -69,21 +69,29 @@ class Mission:
     foxglove: int | None = None  # serve the flight live on this Foxglove WebSocket port
     id: str = field(default_factory=lambda: uuid.uuid4().hex)
 
-    def to_json(self) -> bytes:
-        return encode_json(
-            {
-                "id": self.id,
-                "scenario": scenario_to_dict(self.scenario),
-                "planner": self.planner,
-                "gaze": self.gaze,
-                "goal": list(self.goal) if self.goal else None,
-                "record": self.record,
-            }
+    def to_request(self) -> Any:
+        """The swerve_msgs/srv/Mission request that flies this mission."""
+        return build(
+            MISSION_REQUEST,
+            id=self.id,
+            scenario=encode_json(scenario_to_dict(self.scenario)).decode(),
+            planner=self.planner,
+            gaze=self.gaze,
+            goal=list(self.goal) if self.goal else [],
+            record=self.record or "",
         )
 
     @classmethod
-    def from_json(cls, payload: bytes) -> Mission:
-        return parse_mission(decode_json(payload, MISSION_KEY))
+    def from_request(cls, request: Any) -> Mission:
+        """The mission of a request, validated by `parse_mission` (empty fields: not given)."""
+        scenario = decode_json(request.scenario.encode(), f"{MISSION_SOURCE}: scenario")
+        data: dict[str, Any] = {"scenario": scenario}
+        for name in ("id", "planner", "gaze", "record"):
+            if value := getattr(request, name):
+                data[name] = value
+        if len(request.goal):
+            data["goal"] = [float(v) for v in request.goal]
+        return parse_mission(data)
 
 
 MISSION_FIELDS = ("id", "scenario", "planner", "gaze", "goal", "record")
@@ -93,7 +101,7 @@ _LOG_PART = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,127}")
 MAX_LOG_DEPTH = 4
 
 
-def parse_mission(data: Any, source: str = MISSION_KEY) -> Mission:
+def parse_mission(data: Any, source: str = MISSION_SOURCE) -> Mission:
     """A mission from decoded query data, validated the way a scenario file is: every field
     typed and bounded, unknown keys rejected, errors in one line naming the key."""
     if not isinstance(data, dict) or "scenario" not in data:
@@ -355,11 +363,12 @@ def start_recorder(mission: Mission, session: Any, vehicle: str, link: Any, grap
 
 
 def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
-    """Fly missions from `swerve/<v>/autonomy/mission` one at a time until `stop` is set.
+    """Fly missions from `/swerve/autonomy/mission` one at a time until `stop` is set.
 
-    A query is answered at once (accepted, or why the mission is malformed), because Zenoh
+    A request is answered at once (accepted, or why the mission is malformed), because Zenoh
     routes time out long-held queries; the outcome of the flight is then published on
-    `swerve/<v>/autonomy/result` with the mission's id.
+    `/swerve/autonomy/result` with the mission's id. The service's `SS` liveliness token is
+    what a batch runner watches to know the server is up.
     """
     # Load the whole stack before announcing ourselves, so the first mission starts as fast
     # as the others (a lockstepped SITL waits for it from the moment it is reset).
@@ -368,40 +377,37 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
     import autonomy.link.mavlink
     import autonomy.node  # noqa: F401
     from autonomy.gaze.base import available as gazes
+    from autonomy.link.zenoh import graph_of
     from autonomy.planners.base import available as planners
+    from bridge.ros2.rmw import RosNode
+    from bridge.ros2.services import ServiceServer
 
     for package, names in (("planners", planners()), ("gaze", gazes())):
         for name in names:
             importlib.import_module(f"autonomy.{package}.{name}")
 
     pending: queue.Queue = queue.Queue(MAX_PENDING)  # a flood of missions is refused
-    key = vehicle_key(options.vehicle, MISSION_KEY)
-    results = session.declare_publisher(vehicle_key(options.vehicle, RESULT_KEY))
+    node = RosNode(
+        session, graph_of(options.vehicle, options.ros_domain, options.ros_namespace), NODE_NAME
+    )
+    results = node.publisher(topics.MISSION_RESULT)
 
-    def on_query(query: Any) -> None:
-        payload = query.payload.to_bytes() if query.payload else b""
+    def on_request(request: Any) -> Any:
         try:
-            mission = Mission.from_json(payload)
+            mission = Mission.from_request(request)
             if mission.record is not None:
-                check_log_free(options.log_dir, mission.record, f"{MISSION_KEY}: record")
+                check_log_free(options.log_dir, mission.record, f"{MISSION_SOURCE}: record")
         except SwerveError as exc:
-            query.reply_err(str(exc).encode())
-            return
-        except Exception as exc:  # every query is answered, whatever it holds
-            query.reply_err(f"{MISSION_KEY}: {type(exc).__name__}: {exc!s:.200}".encode())
-            return
+            return _response(False, request.id, str(exc))
         try:
             pending.put_nowait(mission)
         except queue.Full:
-            query.reply_err(
-                f"{MISSION_KEY}: {MAX_PENDING} missions already wait; send it again later".encode()
-            )
-            return
-        query.reply(key, json.dumps({"accepted": mission.id}).encode())
+            reason = f"{MISSION_SOURCE}: {MAX_PENDING} missions already wait; send it again later"
+            return _response(False, mission.id, reason)
+        return _response(True, mission.id, f"mission {mission.id} accepted")
 
-    queryable = session.declare_queryable(key, on_query)
-    alive = session.liveliness().declare_token(vehicle_key(options.vehicle, ALIVE_KEY))
-    options.log(f"fly: serving missions on {key}")
+    service = ServiceServer(node, topics.MISSION, on_request)
+    options.log(f"fly: serving missions on {service.name} ({service.key})")
     try:
         while not stop.is_set():
             try:
@@ -418,18 +424,44 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
                 reason = f"the autonomy failed: {type(exc).__name__}: {exc}"
                 options.log(f"fly: mission {mission.id}: {reason}")
                 report = {"id": mission.id, "outcome": "error", "reason": reason}
-            results.put(json.dumps(report).encode())
+            results.put(result_message(report))
     finally:
-        alive.undeclare()
-        queryable.undeclare()
-        results.undeclare()
+        service.close()
+        node.close()
+
+
+def _response(accepted: bool, mission_id: str, message: str) -> Any:
+    return build(MISSION_RESPONSE, accepted=accepted, id=mission_id, message=message)
+
+
+def result_message(report: dict) -> Any:
+    """A swerve_msgs/MissionResult of a mission's report (`summary` plus id and reason)."""
+    now = time.time_ns()
+    nan = float("nan")
+    return build(
+        topics.MISSION_RESULT.type,
+        stamp=build("builtin_interfaces/msg/Time", sec=now // 10**9, nanosec=now % 10**9),
+        id=report["id"],
+        outcome=report["outcome"],
+        time_s=float(report.get("time_s", nan)),
+        path_m=float(report.get("path_m", nan)),
+        ticks=int(report.get("ticks", 0)),
+        setpoints=int(report.get("setpoints", 0)),
+        reason=report.get("reason") or "",
+    )
+
+
+def result_report(message: Any) -> dict:
+    """The report a MissionResult carries (the inverse of `result_message`)."""
+    fields = ("id", "outcome", "time_s", "path_m", "ticks", "setpoints", "reason")
+    return {name: getattr(message, name) for name in fields}
 
 
 def _fly_reporting(mission: Mission, options: FlyOptions, session: Any) -> dict:
     log = None
     try:
         if mission.record is not None:
-            log = claim_log(options.log_dir, mission.record, f"{MISSION_KEY}: record")
+            log = claim_log(options.log_dir, mission.record, f"{MISSION_SOURCE}: record")
             mission = replace(mission, record=str(log))
         result = fly_once(mission, options, session)
     except SwerveError as exc:
@@ -447,53 +479,3 @@ def _drop_if_empty(log: Path | None) -> None:
     """A claimed log that the flight never wrote to is not left behind as an empty file."""
     if log is not None and log.exists() and log.stat().st_size == 0:
         log.unlink()
-
-
-def server_alive(session: Any, vehicle: str, timeout: float = 0.5) -> bool:
-    """True if a `swerve fly --serve` for `vehicle` is up."""
-    replies = session.liveliness().get(vehicle_key(vehicle, ALIVE_KEY), timeout=timeout)
-    return any(reply.ok is not None for reply in replies)
-
-
-def request_mission(
-    session: Any,
-    vehicle: str,
-    mission: Mission,
-    timeout: float,
-    alive: Callable[[], bool] | None = None,
-) -> dict:
-    """Have a `swerve fly --serve` process fly `mission`; returns its result summary.
-
-    `alive`: the caller's check that the processes flying it still run, so a dead one
-    fails the mission at once instead of after `timeout`."""
-    key = vehicle_key(vehicle, MISSION_KEY)
-    done: queue.Queue = queue.Queue()
-
-    def on_result(sample: Any) -> None:
-        data = json.loads(sample.payload.to_bytes())
-        if data.get("id") == mission.id:
-            done.put(data)
-
-    subscriber = session.declare_subscriber(vehicle_key(vehicle, RESULT_KEY), on_result)
-    try:
-        _send(session, key, mission)
-        deadline = time.monotonic() + timeout
-        while (left := deadline - time.monotonic()) > 0:
-            try:
-                return done.get(timeout=min(left, ALIVE_CHECK_PERIOD))
-            except queue.Empty:
-                if alive is not None and not alive():
-                    raise SwerveError(
-                        f"{key}: mission {mission.id}: a process flying it exited"
-                    ) from None
-        raise SwerveError(f"{key}: mission {mission.id} not finished in {timeout:g} s")
-    finally:
-        subscriber.undeclare()
-
-
-def _send(session: Any, key: str, mission: Mission) -> None:
-    for reply in session.get(key, payload=mission.to_json(), timeout=5.0):
-        if reply.ok is not None:
-            return
-        raise SwerveError(f"{key}: {reply.err.payload.to_bytes().decode(errors='replace')}")
-    raise SwerveError(f"{key}: no autonomy answered within 5 s")

@@ -6,8 +6,9 @@ on a real vehicle) listens on the vehicle's well-known endpoint; the others conn
 listen on an ephemeral loopback port, and gossip over that first link meshes them, so every
 pair talks directly. For several machines, pass a `zenohd` router endpoint instead.
 
-Perception, truth and plans travel as ROS 2 topics in rmw_zenoh form (`bridge.ros2.swerve`);
-the `swerve/<vehicle>/...` keys (`vehicle_key`) remain for the mission queries and results.
+Everything travels in ROS 2's rmw_zenoh form: perception, truth, plans, mission results and
+the follower's status as topics (`bridge.ros2.swerve`), the per-trial reset and the missions
+as services (`bridge.ros2.services`).
 """
 
 from __future__ import annotations
@@ -27,7 +28,6 @@ from bridge.schemas.registry import message_type
 
 T = TypeVar("T")
 
-NAMESPACE = "swerve"
 DEFAULT_PORT = 7447
 LOOPBACK_EPHEMERAL = "tcp/127.0.0.1:0"
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic)/(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
@@ -63,11 +63,6 @@ def default_endpoint(instance: int = 0) -> str:
 
 def vehicle_name(instance: int) -> str:
     return f"v{instance}"
-
-
-def vehicle_key(vehicle: str, suffix: str) -> str:
-    """`vehicle_key("v0", "sim/truth")` -> `swerve/v0/sim/truth`."""
-    return f"{NAMESPACE}/{vehicle}/{suffix}"
 
 
 def parse_endpoint(text: str, source: str = "zenoh") -> str:

@@ -5,27 +5,27 @@ autopilot's clock (LOCAL_POSITION_NED time_boot_ms, from its first message on), 
 turn of the loop reads *everything* the link holds and simulates only at the newest pose:
 poses that went stale while the process was busy (a loaded machine, a stall) are dropped and
 counted, never worked through in order. How far behind the vehicle it was is published on
-`swerve/<v>/sim/follow` with every frame, and summed up on exit.
+the ROS 2 topic `/swerve/sim/follow` (swerve_msgs/FollowStatus) with every frame, and summed
+up on exit.
 """
 
 from __future__ import annotations
 
-import json
 import select
 import socket
 import threading
 import time
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
+from bridge.ros2 import topics
+from bridge.ros2.types import build
 from bridge.scenario import Scenario
-from bridge.zenoh import vehicle_key
 from sitl.perception_pub import PerceptionPublisher, Pose
 from sitl.sensor import RaySensor
 from sitl.world import World
 
-FOLLOW_KEY = "sim/follow"
 FOLLOW_WORLD_STEP = 0.02  # s: obstacles move in steps no longer than this (border reflections)
 READ_SIZE = 65535  # bytes per read (UDP: one datagram)
 WAIT = 0.2  # wall s a turn waits for the link before checking for a stop
@@ -60,7 +60,7 @@ def newest(messages: Iterable[Any], target: int) -> Newest:
 
 @dataclass
 class FollowStatus:
-    """Published on `sim/follow` with each frame: how well the follower keeps up."""
+    """Published on `/swerve/sim/follow` with each frame: how well the follower keeps up."""
 
     stamp: float = 0.0  # vehicle time of the newest frame, s
     behind_s: float = 0.0  # most vehicle time skipped in one turn since the last status
@@ -69,8 +69,18 @@ class FollowStatus:
     stale: int = 0  # poses dropped because a newer one had arrived
     max_behind_s: float = 0.0
 
-    def to_json(self) -> bytes:
-        return json.dumps({k: round(v, 6) for k, v in asdict(self).items()}).encode()
+    def to_message(self) -> Any:
+        """The swerve_msgs/FollowStatus of this status."""
+        ns = round(self.stamp * 1e9)
+        return build(
+            topics.FOLLOW.type,
+            stamp=build("builtin_interfaces/msg/Time", sec=ns // 10**9, nanosec=ns % 10**9),
+            behind_s=self.behind_s,
+            latency_s=self.latency_s,
+            poses=self.poses,
+            stale=self.stale,
+            max_behind_s=self.max_behind_s,
+        )
 
 
 class Follower:
@@ -152,7 +162,7 @@ def run_follow(
     session = open_session(SessionConfig(listen=(listen,), router=router))
     vehicle = vehicle_name(instance)
     publisher = PerceptionPublisher(session, vehicle, scenario)
-    status_out = session.declare_publisher(vehicle_key(vehicle, FOLLOW_KEY))
+    status_out = publisher.node.publisher(topics.FOLLOW)
     follower = Follower(scenario, publisher)
     try:
         heartbeat = wait_heartbeat(conn, url, timeout=30.0)
@@ -167,11 +177,10 @@ def run_follow(
         while not stop.is_set():
             messages = read_all(conn, parser, WAIT)
             if follower.advance(newest(messages, target), time.monotonic()):
-                status_out.put(follower.status.to_json())
+                status_out.put(follower.status.to_message())
                 follower.status.behind_s = 0.0
     finally:
-        status_out.undeclare()
-        publisher.close()
+        publisher.close()  # and its node's status publisher
         session.close()
         conn.close()
     s = follower.status

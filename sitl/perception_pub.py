@@ -11,9 +11,10 @@ answer lockstep steps):
 
 ROS 2 topics in rmw_zenoh form in the vehicle's namespace (`bridge.ros2.swerve`).
 
-Frames go out at the sensor rate (every `run.dt`). `swerve/<v>/sim/reset` is a queryable
-that takes a scenario (YAML or JSON, as `scenario_to_dict` writes it) and resets the world,
-the vehicle and the clock without restarting the process.
+Frames go out at the sensor rate (every `run.dt`). `/swerve/sim/reset` is a ROS 2 service
+(swerve_msgs/srv/Reset, `bridge.ros2.services`) that takes a scenario (JSON text, as
+`scenario_to_json` writes it) and resets the world, the vehicle and the clock without
+restarting the process.
 """
 
 from __future__ import annotations
@@ -28,19 +29,24 @@ from typing import Any
 import numpy as np
 
 from bridge.errors import SwerveError
+from bridge.ros2 import topics
 from bridge.ros2.rmw import RosNode
+from bridge.ros2.services import ServiceClient, ServiceServer
 from bridge.ros2.swerve import ScanPublisher, SwervePublisher, vehicle_graph
 from bridge.ros2.topics import Graph
+from bridge.ros2.types import build
 from bridge.scenario import Scenario, scenario_from_json, scenario_to_json
 from bridge.schemas.perception import Detections, Scan
 from bridge.schemas.registry import DETECTIONS, TRUTH
 from bridge.schemas.truth import CollisionEvent, SimTruth, VehicleTruth
-from bridge.zenoh import vehicle_key
 from sitl.sensor import RaySensor
 from sitl.world import World
 
 NODE_NAME = "swerve_perception"
-RESET_KEY = "sim/reset"
+CLIENT_NODE_NAME = "swerve_reset_client"
+RESET_SOURCE = topics.RESET.name  # how reset errors name their source
+RESET_RESPONSE = f"{topics.RESET.type}_Response"
+RESET_REQUEST = f"{topics.RESET.type}_Request"
 REMIND_PERIOD = 0.1  # wall s without a new frame before the last one is sent again
 RESET_WAIT_S = 5.0  # wall s a reset query waits for the loop thread to take it
 
@@ -169,7 +175,7 @@ class PerceptionPublisher:
         self._scan = ScanPublisher(self.node)
         self._detections = SwervePublisher(self.node, DETECTIONS)
         self._truth = SwervePublisher(self.node, TRUTH)
-        self._queryable = None
+        self._service: ServiceServer | None = None
         self.frames = 0
         self.reset(scenario)
 
@@ -250,41 +256,38 @@ class PerceptionPublisher:
         self.publish(frame)
         return frame
 
-    def serve_reset(self, reset: Callable[[Scenario], None]) -> None:
-        """Declare `swerve/<v>/sim/reset`: payload = a scenario; reply `ok` or an error."""
-        key = vehicle_key(self.vehicle, RESET_KEY)
+    def serve_reset(self, reset: Callable[[Scenario], None]) -> ServiceServer:
+        """Serve `/swerve/sim/reset`: a scenario in, success and a one-line message out."""
 
-        def on_query(query: Any) -> None:
+        def on_request(request: Any) -> Any:
             try:
-                scenario = parse_reset_payload(query.payload.to_bytes() if query.payload else b"")
+                scenario = parse_reset_request(request.scenario)
                 reset(scenario)
             except SwerveError as exc:
-                query.reply_err(str(exc).encode())
-                return
-            except Exception as exc:  # every query is answered, whatever it holds
-                query.reply_err(f"sim/reset: {type(exc).__name__}: {exc!s:.200}".encode())
-                return
-            query.reply(key, b"ok")
+                return build(RESET_RESPONSE, success=False, message=str(exc))
+            return build(RESET_RESPONSE, success=True, message=f"running {scenario.name}")
 
-        self._queryable = self._session.declare_queryable(key, on_query)
+        self._service = ServiceServer(self.node, topics.RESET, on_request)
+        return self._service
 
     def close(self) -> None:
         for publisher in (self._scan, self._detections, self._truth):
             publisher.close()
-        if self._queryable is not None:
-            self._queryable.undeclare()
+        if self._service is not None:
+            self._service.close()
         self.node.close()
 
 
-def parse_reset_payload(payload: bytes) -> Scenario:
-    """A scenario from a reset query (JSON, as `request_reset` sends it); one-line errors.
-
-    A mapping only: `{}` asks for the defaults, anything else (`null` too) is an error."""
+def parse_reset_request(text: str) -> Scenario:
+    """A scenario from a reset request's JSON text (as `request_reset` sends it); one-line
+    errors. A mapping only: `{}` asks for the defaults, anything else (`null` too) is an
+    error."""
+    payload = text.encode()
     if not payload.lstrip().startswith(b"{"):
         raise SwerveError(
-            f"sim/reset: payload: expected a JSON scenario mapping, got {payload!r:.40}"
+            f"{RESET_SOURCE}: scenario: expected a JSON scenario mapping, got {payload!r:.40}"
         )
-    return scenario_from_json(payload, "sim/reset")
+    return scenario_from_json(payload, RESET_SOURCE)
 
 
 def build_world(scenario: Scenario) -> World:
@@ -292,28 +295,48 @@ def build_world(scenario: Scenario) -> World:
     try:
         return World(scenario)
     except SwerveError as exc:
-        raise SwerveError(f"sim/reset: {exc}") from None
+        raise SwerveError(f"{RESET_SOURCE}: {exc}") from None
     except (ValueError, MemoryError) as exc:
         raise SwerveError(
-            f"sim/reset: cannot build the world: {type(exc).__name__}: {exc}"
+            f"{RESET_SOURCE}: cannot build the world: {type(exc).__name__}: {exc}"
         ) from None
 
 
-def request_reset(session: Any, vehicle: str, scenario: Scenario, timeout: float = 5.0) -> None:
-    """Ask a running SITL to reset to `scenario` (the batch runner's per-trial reset)."""
-    key = vehicle_key(vehicle, RESET_KEY)
-    payload = scenario_to_json(scenario)
-    for reply in session.get(key, payload=payload, timeout=timeout):
-        if reply.ok is not None:
-            return
-        raise SwerveError(f"sim/reset: {reply.err.payload.to_bytes().decode(errors='replace')}")
-    raise SwerveError(f"sim/reset: {key}: no simulator answered within {timeout:g} s")
+class ResetClient:
+    """A client of one vehicle's `/swerve/sim/reset` (the batch runner's per-trial reset)."""
+
+    def __init__(self, session: Any, vehicle: str | Graph) -> None:
+        self._node = RosNode(session, vehicle_graph(vehicle), CLIENT_NODE_NAME)
+        self._client = ServiceClient(self._node, topics.RESET)
+        self.name = self._client.name
+
+    def reset(self, scenario: Scenario, timeout: float = 5.0) -> None:
+        """Reset the SITL to `scenario`; a SwerveError says why it did not."""
+        request = build(RESET_REQUEST, scenario=scenario_to_json(scenario).decode())
+        response = self._client.call(request, timeout)
+        if not response.success:
+            raise SwerveError(response.message)
+
+    def close(self) -> None:
+        self._client.close()
+        self._node.close()
+
+
+def request_reset(
+    session: Any, vehicle: str | Graph, scenario: Scenario, timeout: float = 5.0
+) -> None:
+    """Ask a running SITL to reset to `scenario` (one call, on a client of its own)."""
+    client = ResetClient(session, vehicle)
+    try:
+        client.reset(scenario, timeout)
+    finally:
+        client.close()
 
 
 def attach_to_node(
     node: Any, session: Any, vehicle: str, graph: Graph | None = None
 ) -> PerceptionPublisher:
-    """Publish a running `SitlNode`'s perception and truth, and serve its `sim/reset`.
+    """Publish a running `SitlNode`'s perception and truth, and serve its `/swerve/sim/reset`.
 
     The reset runs on the node's loop thread (`call_soon`); the query is answered once it
     has happened, so a batch runner's next trial starts from the new scenario.
@@ -341,10 +364,11 @@ def attach_to_node(
         if not done.wait(RESET_WAIT_S):
             late.set()
             raise SwerveError(
-                f"sim/reset: the simulator loop did not take the reset within {RESET_WAIT_S:g} s"
+                f"{RESET_SOURCE}: the simulator loop did not take the reset within "
+                f"{RESET_WAIT_S:g} s"
             )
         if failed:
-            raise SwerveError(f"sim/reset: {type(failed[0]).__name__}: {failed[0]}")
+            raise SwerveError(f"{RESET_SOURCE}: {type(failed[0]).__name__}: {failed[0]}")
 
     publisher.serve_reset(reset)
     return publisher

@@ -40,3 +40,5 @@ SENSOR = Qos(RELIABILITY_BEST_EFFORT, DURABILITY_VOLATILE, HISTORY_KEEP_LAST, 5)
 # late joiners a history it does not serve.
 FMU_OUT = SENSOR
 FMU_IN = Qos(RELIABILITY_BEST_EFFORT, DURABILITY_VOLATILE, HISTORY_KEEP_LAST, 1)
+# rmw's services default (rmw_qos_profile_services_default): reliable, volatile, keep last 10
+SERVICES = Qos()

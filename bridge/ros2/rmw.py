@@ -97,8 +97,8 @@ def endpoint_token(
 class DropLog:
     """Counts samples a subscription dropped, and says so at most once per second."""
 
-    def __init__(self, where: str) -> None:
-        self.where = where
+    def __init__(self, where: str, noun: str = "sample(s)") -> None:
+        self.where, self.noun = where, noun
         self.count = 0
         self._last_log = -DROP_LOG_PERIOD
         self._told = 0
@@ -109,7 +109,7 @@ class DropLog:
         if now - self._last_log >= DROP_LOG_PERIOD:
             new = self.count - self._told
             print(
-                f"swerve: {self.where}: dropped {new} sample(s), {self.count} in all: {reason}",
+                f"swerve: {self.where}: dropped {new} {self.noun}, {self.count} in all: {reason}",
                 file=sys.stderr,
                 flush=True,
             )

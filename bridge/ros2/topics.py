@@ -6,7 +6,8 @@ the wire name is `/fmu/out/vehicle_status_v1`. Vehicle instance 0 has no namespa
 I >= 1 has `/px4_I`, as PX4 names its multi-vehicle SITL instances.
 
 A topic's Zenoh key is rmw_zenoh's: `<domain>/<fully qualified name without the leading
-slash>/<DDS type name>/<RIHS01 hash>`.
+slash>/<DDS type name>/<RIHS01 hash>`. The services (`/swerve/sim/reset`,
+`/swerve/autonomy/mission`) are named and keyed the same way, with their `pkg/srv/Name` type.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from bridge.errors import SwerveError
-from bridge.ros2.qos import FMU_IN, FMU_OUT, RELIABLE, SENSOR, Qos
+from bridge.ros2.qos import FMU_IN, FMU_OUT, RELIABLE, SENSOR, SERVICES, Qos
 from bridge.ros2.types import dds_type_name, type_hash
 
 MAX_DOMAIN_ID = 232  # ROS 2's highest domain id (DDS port arithmetic); rmw_zenoh keeps it
@@ -58,6 +59,8 @@ DETECTIONS = Topic("/swerve/perception/detections", "swerve_msgs/msg/Detections"
 TRUTH = Topic("/swerve/sim/truth", "swerve_msgs/msg/SimTruth", RELIABLE)
 PLAN = Topic("/swerve/autonomy/plan", "swerve_msgs/msg/Plan", RELIABLE)
 PLAN_PATH = Topic("/swerve/autonomy/path", "nav_msgs/msg/Path", RELIABLE)
+MISSION_RESULT = Topic("/swerve/autonomy/result", "swerve_msgs/msg/MissionResult", RELIABLE)
+FOLLOW = Topic("/swerve/sim/follow", "swerve_msgs/msg/FollowStatus", RELIABLE)
 # The pose each scan was taken from (map -> base_link), as tf2 and Foxglove look for it.
 TF = Topic("/tf", "tf2_msgs/msg/TFMessage", Qos(depth=100))  # tf2_ros broadcaster QoS
 
@@ -72,7 +75,13 @@ FMU_OUT_TOPICS = (
 )
 FMU_IN_TOPICS = (OFFBOARD_CONTROL_MODE, TRAJECTORY_SETPOINT, VEHICLE_COMMAND)
 SWERVE_TOPICS = (SCAN, TF, DETECTIONS, TRUTH, PLAN, PLAN_PATH)
-TOPICS = (*FMU_OUT_TOPICS, *FMU_IN_TOPICS, *SWERVE_TOPICS)
+STATUS_TOPICS = (MISSION_RESULT, FOLLOW)
+TOPICS = (*FMU_OUT_TOPICS, *FMU_IN_TOPICS, *SWERVE_TOPICS, *STATUS_TOPICS)
+
+# Services: a `Topic` too (name, `pkg/srv/Name`, QoS), keyed as one (`bridge.ros2.services`).
+RESET = Topic("/swerve/sim/reset", "swerve_msgs/srv/Reset", SERVICES)
+MISSION = Topic("/swerve/autonomy/mission", "swerve_msgs/srv/Mission", SERVICES)
+SERVICE_TOPICS = (RESET, MISSION)
 
 
 def add_ros2_arguments(parser: Any) -> None:

@@ -2,10 +2,17 @@
 
 Standard ROS 2 types (builtin_interfaces, std_msgs, geometry_msgs, sensor_msgs, nav_msgs,
 visualization_msgs) come from rosbags' Jazzy type store; PX4's uORB messages (`px4_msgs`) and
-swerve's own (`swerve_msgs`) from the `.msg` files shipped in `bridge/schemas/msg/`. rosbags
-does the CDR (little-endian XCDR1 with its 4-byte encapsulation header) and the RIHS01 type
-hashes, which must equal those of the same definitions built by a ROS 2 workspace: a peer
-with a different hash is a different type to rmw_zenoh.
+swerve's own (`swerve_msgs`) from the `.msg` and `.srv` files shipped in `bridge/schemas/msg/`.
+rosbags does the CDR (little-endian XCDR1 with its 4-byte encapsulation header) and the RIHS01
+type hashes, which must equal those of the same definitions built by a ROS 2 workspace: a
+peer with a different hash is a different type to rmw_zenoh.
+
+A service `pkg/srv/Name` is what rosidl makes of it (REP 2011): the messages
+`Name_Request`, `Name_Response` and `Name_Event` (a `service_msgs/ServiceEventInfo` and at
+most one of each), and the service type itself, whose three fields `request_message`,
+`response_message` and `event_message` are what its RIHS01 hash covers. rosidl reads the
+`char[16] client_gid` of ServiceEventInfo.msg as `uint8[16]` (`char` is uint8 in .msg), so
+the store does too: with rosbags' own `char` no service hash would be ROS 2's.
 """
 
 from __future__ import annotations
@@ -24,6 +31,8 @@ from bridge.ros2 import fastcdr
 
 MSG_DIR = Path(__file__).resolve().parent.parent / "schemas" / "msg"
 PACKAGES = ("px4_msgs", "swerve_msgs")
+SERVICE_EVENT_INFO = "service_msgs/msg/ServiceEventInfo"
+SERVICE_PARTS = ("Request", "Response", "Event")
 
 
 class CdrDecodeError(ValueError):
@@ -39,18 +48,80 @@ def msg_files(root: Path = MSG_DIR) -> dict[str, Path]:
     return files
 
 
+def srv_files(root: Path = MSG_DIR) -> dict[str, Path]:
+    """`pkg/srv/Name` -> its `.srv` file, for every package under `root`."""
+    files: dict[str, Path] = {}
+    for package in PACKAGES:
+        for path in sorted((root / package / "srv").glob("*.srv")):
+            files[f"{package}/srv/{path.stem}"] = path
+    return files
+
+
 def register_msg_dir(store: Typestore, root: Path) -> None:
-    """Add every `<pkg>/msg/<Name>.msg` under `root` to `store`."""
+    """Add every `<pkg>/msg/<Name>.msg` and `<pkg>/srv/<Name>.srv` under `root` to `store`."""
     types: dict[str, Any] = {}
     for name, path in msg_files(root).items():
         types.update(get_types_from_msg(path.read_text(), name))
+    for name, path in srv_files(root).items():
+        types.update(service_types(name, path.read_text()))
     store.register(types)
+
+
+def service_types(name: str, text: str) -> dict[str, Any]:
+    """The four types rosidl makes of the service `pkg/srv/Name` defined by `text`."""
+    lines = text.splitlines()
+    cut = next((i for i, line in enumerate(lines) if line.strip() == "---"), None)
+    if cut is None:
+        raise SwerveError(f"ros2: {name}: a .srv needs a --- line between request and response")
+    request, response = "\n".join(lines[:cut]) + "\n", "\n".join(lines[cut + 1 :]) + "\n"
+    parts = {
+        "Request": request,
+        "Response": response,
+        "Event": (
+            f"{SERVICE_EVENT_INFO} info\n{name}_Request[<=1] request\n"
+            f"{name}_Response[<=1] response\n"
+        ),
+    }
+    texts = {f"{name}_{part}": body for part, body in parts.items()}
+    texts[name] = "".join(f"{name}_{p} {p.lower()}_message\n" for p in SERVICE_PARTS)
+    types: dict[str, Any] = {}
+    for type_name, body in texts.items():
+        types.update(get_types_from_msg(body, type_name))
+    # rosbags files any type outside msg/ under `pkg/srv/msg/`; ROS 2 names it `pkg/srv/`
+    return {
+        _srv_name(k): (consts, [(f, _srv_node(n)) for f, n in fields])
+        for k, (consts, fields) in types.items()
+    }
+
+
+def _srv_name(name: str) -> str:
+    return name.replace("/srv/msg/", "/srv/")
+
+
+def _srv_node(node: tuple) -> tuple:
+    kind, detail = node
+    if kind == Nodetype.NAME:
+        return kind, _srv_name(detail)
+    if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+        return kind, (_srv_node(detail[0]), detail[1])
+    return node
+
+
+def _gid_as_uint8(store: Typestore) -> None:
+    """ServiceEventInfo's `client_gid` as rosidl types it (uint8[16]; same CDR bytes)."""
+    consts, fields = store.fielddefs[SERVICE_EVENT_INFO]
+    uint8_16 = (Nodetype.ARRAY, ((Nodetype.BASE, ("uint8", 0)), 16))
+    store.fielddefs[SERVICE_EVENT_INFO] = (
+        consts,
+        [(f, uint8_16 if f == "client_gid" else node) for f, node in fields],
+    )
 
 
 @cache
 def typestore() -> Typestore:
     """Jazzy's standard types plus px4_msgs and swerve_msgs (built once per process)."""
     store = get_typestore(Stores.ROS2_JAZZY)
+    _gid_as_uint8(store)
     register_msg_dir(store, MSG_DIR)
     return store
 

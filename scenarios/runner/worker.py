@@ -1,9 +1,10 @@
 """A flight worker: one long-lived `swerve sitl --lockstep` + `swerve fly --serve` pair.
 
-Per trial the worker resets the simulator to the trial's scenario (`swerve/<v>/sim/reset`),
-asks the autonomy to fly it with the trial's planner and gaze and to record it
-(`swerve/<v>/autonomy/mission`), then reads the outcome back from the MCAP log alone, as
-`swerve analyze` does. Nothing about the flight comes from in-process state.
+Per trial the worker resets the simulator to the trial's scenario (the ROS 2 service
+`/swerve/sim/reset` in the vehicle's namespace), asks the autonomy to fly it with the trial's
+planner and gaze and to record it (`/swerve/autonomy/mission`, its end on
+`/swerve/autonomy/result`), then reads the outcome back from the MCAP log alone, as `swerve
+analyze` does. Nothing about the flight comes from in-process state.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ from pathlib import Path
 
 import yaml
 
-from autonomy.mission import Mission, request_mission, server_alive
+from autonomy.mission import Mission
+from autonomy.mission_client import MissionClient
 from bridge.errors import SwerveError
 from bridge.scenario import Scenario, default_scenario, scenario_to_dict
 from bridge.zenoh import SessionConfig, default_endpoint, open_session, vehicle_name
@@ -26,7 +28,7 @@ from scenarios.demo import vehicle_params
 from scenarios.runner.lifetime import die_with_parent
 from scenarios.runner.plan import FlightTask
 from scenarios.runner.store import FlightRow
-from sitl.perception_pub import request_reset
+from sitl.perception_pub import ResetClient
 
 # Wall seconds a lockstepped SITL waits for the autonomy before it runs free. Between the
 # per-trial reset and the first setpoint the autonomy sets up the flight (imports, solver
@@ -78,6 +80,8 @@ class FlightWorker:
         self._procs: list[subprocess.Popen] = []
         self._logs: list = []
         self._session = None
+        self._reset: ResetClient | None = None
+        self._missions: MissionClient | None = None
         self._work = self.directory / "work" / f"i{instance}"
 
     def __enter__(self) -> FlightWorker:
@@ -118,6 +122,8 @@ class FlightWorker:
             ),
         ]
         self._session = open_session(SessionConfig(connect=(self.endpoint,)))
+        self._reset = ResetClient(self._session, self.vehicle)
+        self._missions = MissionClient(self._session, self.vehicle)
         self._wait_ready()
 
     def _wait_ports_free(self) -> None:
@@ -136,7 +142,7 @@ class FlightWorker:
             time.sleep(0.2)
 
     def _wait_ready(self) -> None:
-        """Up when the SITL answers a reset and the autonomy's liveliness token shows."""
+        """Up when the SITL answers a reset and the mission service's `SS` token shows."""
         deadline = time.monotonic() + START_TIMEOUT_S
         scenario = self._scenario or default_scenario()
         while time.monotonic() < deadline:
@@ -146,9 +152,9 @@ class FlightWorker:
                         f"run: worker {self.instance}: {proc.args[3]} exited with "
                         f"{proc.returncode} (see {self._work})"
                     )
-            if server_alive(self._session, self.vehicle):
+            if self._missions.alive():
                 try:
-                    request_reset(self._session, self.vehicle, scenario, timeout=1.0)
+                    self._reset.reset(scenario, timeout=1.0)
                     return
                 except SwerveError:
                     pass
@@ -176,6 +182,10 @@ class FlightWorker:
         for handle in self._logs:
             handle.close()
         self._logs = []
+        for client in (self._reset, self._missions):
+            if client is not None:
+                client.close()
+        self._reset = self._missions = None
         if self._session is not None:
             self._session.close()
             self._session = None
@@ -185,7 +195,7 @@ class FlightWorker:
         log = self.directory / task.log
         log.parent.mkdir(parents=True, exist_ok=True)
         log.unlink(missing_ok=True)
-        request_reset(self._session, self.vehicle, task.scenario)
+        self._reset.reset(task.scenario)
         mission = Mission(
             scenario=task.scenario,
             planner=task.trial.planner,
@@ -193,9 +203,7 @@ class FlightWorker:
             record=task.log,  # relative to the batch directory, the server's --log-dir
         )
         budget = 60.0 + WALL_PER_SIM_SECOND * task.scenario.run.timeout
-        result = request_mission(
-            self._session, self.vehicle, mission, timeout=budget, alive=self._pair_running
-        )
+        result = self._missions.fly(mission, timeout=budget, alive=self._pair_running)
         if result.get("outcome") == "error":
             raise SwerveError(f"the autonomy could not fly it: {result.get('reason')}")
         return row_from_log(task, log)

@@ -7,8 +7,16 @@ from pathlib import Path
 
 import pytest
 
-from autonomy.mission import Mission, check_log_free, check_log_name, claim_log, parse_mission
+from autonomy.mission import (
+    MISSION_REQUEST,
+    Mission,
+    check_log_free,
+    check_log_name,
+    claim_log,
+    parse_mission,
+)
 from bridge.errors import SwerveError
+from bridge.ros2.types import build, decode, encode
 from bridge.scenario import default_scenario
 
 
@@ -16,13 +24,13 @@ def one_line_error(data: object, *needles: str) -> str:
     with pytest.raises(SwerveError) as info:
         parse_mission(data)
     text = str(info.value)
-    assert "\n" not in text and text.startswith("autonomy/mission")
+    assert "\n" not in text and text.startswith("/swerve/autonomy/mission")
     for needle in needles:
         assert needle in text, text
     return text
 
 
-def test_a_mission_round_trips_through_its_json() -> None:
+def test_a_mission_round_trips_through_its_request() -> None:
     mission = Mission(
         scenario=default_scenario(),
         planner="mpc",
@@ -30,7 +38,8 @@ def test_a_mission_round_trips_through_its_json() -> None:
         goal=(3.0, -2.5),
         record="logs/map0001/t000-owl+mpc.mcap",
     )
-    back = Mission.from_json(mission.to_json())
+    request = mission.to_request()
+    back = Mission.from_request(decode(encode(request, MISSION_REQUEST), MISSION_REQUEST))
     assert back == mission
 
 
@@ -65,12 +74,22 @@ def test_malformed_missions_are_one_line_errors(data: object, needles: tuple[str
 
 
 @pytest.mark.parametrize(
-    "payload", [b"", b"\xff\xfe", b"[", b"null", b'{"scenario": {}, "goal": NaN}', b"x" * 2_000_000]
+    "fields",
+    [
+        {"scenario": ""},
+        {"scenario": "["},
+        {"scenario": "null"},
+        {"scenario": '{"seed": NaN}'},
+        {"scenario": "x" * 2_000_000},
+        {"scenario": "{}", "goal": [1.0, 2.0, 3.0]},
+        {"scenario": "{}", "goal": [float("nan"), 0.0]},
+        {"scenario": "{}", "record": "../flight.mcap"},
+    ],
 )
-def test_undecodable_payloads_are_one_line_errors(payload: bytes) -> None:
+def test_unreadable_requests_are_one_line_errors(fields: dict) -> None:
     with pytest.raises(SwerveError) as info:
-        Mission.from_json(payload)
-    assert "\n" not in str(info.value)
+        Mission.from_request(build(MISSION_REQUEST, **fields))
+    assert "\n" not in str(info.value) and str(info.value).startswith("/swerve/autonomy/mission")
 
 
 @pytest.mark.parametrize(
@@ -131,15 +150,19 @@ def test_without_a_log_dir_nothing_is_recorded(tmp_path: Path) -> None:
         claim_log(None, "flight.mcap")
 
 
-def test_the_server_answers_every_query_and_refuses_a_flood(tmp_path: Path) -> None:
-    """`serve` on real Zenoh sessions: malformed missions get error replies, valid ones are
-    accepted until `MAX_PENDING` wait (the first is 'flying': connecting to no vehicle)."""
-    import json
+def test_the_server_answers_every_request_and_refuses_a_flood(tmp_path: Path) -> None:
+    """`serve` on real Zenoh sessions, called as the ROS 2 service it is: malformed missions
+    are refused in the response, valid ones accepted until `MAX_PENDING` wait (the first is
+    'flying': connecting to no vehicle); the `SS` token shows while it serves."""
     import threading
     import time
 
-    from autonomy.mission import MAX_PENDING, MISSION_KEY, FlyOptions, serve
-    from bridge.zenoh import SessionConfig, open_session, vehicle_key
+    from autonomy.mission import MAX_PENDING, FlyOptions, serve
+    from autonomy.mission_client import MissionClient
+    from bridge.ros2 import topics
+    from bridge.ros2.rmw import RosNode
+    from bridge.ros2.services import ServiceClient
+    from bridge.zenoh import SessionConfig, open_session
 
     endpoint = "tcp/127.0.0.1:17549"
     hub = open_session(SessionConfig(listen=(endpoint,)))
@@ -149,32 +172,37 @@ def test_the_server_answers_every_query_and_refuses_a_flood(tmp_path: Path) -> N
         connect="udpin://127.0.0.1:14739", vehicle="v97", connect_timeout=15.0,
         log_dir=tmp_path, log=lambda _m: None,
     )  # fmt: skip
+    missions = MissionClient(client, "v97")
+    assert not missions.alive()
     server = threading.Thread(target=serve, args=(options, hub, stop), daemon=True)
     server.start()
-    key = vehicle_key("v97", MISSION_KEY)
+    node = RosNode(client, missions.graph, "test_client")
+    call = ServiceClient(node, topics.MISSION).call
 
-    def ask(payload: bytes):
-        replies = list(client.get(key, payload=payload, timeout=10.0))
-        return replies[0] if replies else None
+    def ask(**fields):
+        return call(build(MISSION_REQUEST, **fields), 10.0)
 
     try:
         deadline = time.monotonic() + 60
-        while (reply := ask(b"{}")) is None:  # until the queryable is up
+        while not missions.alive():  # until the service is up
             assert time.monotonic() < deadline
-        assert reply.err is not None
-        assert ask(b'{"scenario": {}, "record": 5}').err is not None
-        mission = Mission(scenario=default_scenario(), planner="mpc", gaze="owl").to_json()
-        first = ask(mission)
-        assert first.ok is not None and "accepted" in json.loads(first.ok.payload.to_bytes())
+        refused = ask(scenario="{}", record="flight.txt")
+        assert not refused.accepted and "record" in refused.message
+        assert not ask(scenario="[]").accepted
+        mission = Mission(scenario=default_scenario(), planner="mpc", gaze="owl")
+        first = call(mission.to_request(), 10.0)
+        assert first.accepted and first.id == mission.id, first.message
         time.sleep(1.0)  # the server takes it off the queue and starts connecting
-        answers = [ask(mission) for _ in range(MAX_PENDING + 3)]
-        accepted = [a for a in answers if a.ok is not None]
-        refused = [a.err.payload.to_bytes().decode() for a in answers if a.err is not None]
-        assert len(accepted) == MAX_PENDING and len(refused) == 3
-        assert all("already wait" in text for text in refused)
+        answers = [call(mission.to_request(), 10.0) for _ in range(MAX_PENDING + 3)]
+        accepted = [a for a in answers if a.accepted]
+        refused_texts = [a.message for a in answers if not a.accepted]
+        assert len(accepted) == MAX_PENDING and len(refused_texts) == 3
+        assert all("already wait" in text for text in refused_texts)
         assert server.is_alive()
     finally:
         stop.set()
         server.join(30)
+        node.close()
+        missions.close()
         client.close()
         hub.close()

@@ -10,7 +10,6 @@ it rather than work through the poses that queued up meanwhile.
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import os
 import signal
@@ -25,6 +24,7 @@ from fly_support import Process, sitl_args, watch_truth, write_scenario
 from pymavlink.dialects.v20 import common as mavlink
 
 from bridge.ros2 import topics
+from bridge.ros2.rmw import RosNode
 from bridge.ros2.topics import Graph
 from bridge.scenario import default_scenario
 from bridge.zenoh import Latest
@@ -151,10 +151,17 @@ def test_follow_stays_at_the_newest_pose_under_load_and_after_a_stall(tmp_path) 
     session, sub, truth = watch_truth(LOADED_ZENOH, vehicle)
     pilot = Pilot(LOADED_EXTERNAL, LOADED_GCS_PORT)
     seen: list[tuple[float, float, float]] = []  # (wall, frame stamp, vehicle time then)
-    statuses: list[dict] = []
-    status_sub = session.declare_subscriber(
-        f"swerve/{vehicle}/sim/follow",
-        lambda sample: statuses.append(json.loads(sample.payload.to_bytes())),
+    statuses: list[dict] = []  # /px4_69/swerve/sim/follow, swerve_msgs/FollowStatus
+    status_node = RosNode(session, Graph.for_instance(LOADED_FOLLOWER), "follow_watch")
+    status_node.subscription(
+        topics.FOLLOW,
+        lambda m: statuses.append(
+            {
+                "stamp": m.stamp.sec + m.stamp.nanosec * 1e-9,
+                "behind_s": m.behind_s,
+                "stale": m.stale,
+            }
+        ),
     )
     truth_sub = session.declare_subscriber(
         Graph.for_instance(LOADED_FOLLOWER).key(topics.TRUTH),
@@ -202,7 +209,7 @@ def test_follow_stays_at_the_newest_pose_under_load_and_after_a_stall(tmp_path) 
             if external is not None:
                 external.stop()
             truth_sub.undeclare()
-            status_sub.undeclare()
+            status_node.close()
             sub.close()
             session.close()
     assert resumed_at - stalled_at > 4.0  # the vehicle flew on meanwhile

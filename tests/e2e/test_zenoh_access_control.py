@@ -1,6 +1,7 @@
 """`--zenoh-config FILE`: the locked-down example on `swerve sitl` (instance 33) lets an
 operator reset the world, and refuses a logged-in viewer's reset and a session without
-credentials, while the viewer still sees the truth."""
+credentials, while the viewer still sees the truth. The reset is the ROS 2 service
+`/px4_33/swerve/sim/reset` as rmw_zenoh calls it (its key is what the ACL rules match)."""
 
 from __future__ import annotations
 
@@ -12,13 +13,16 @@ import zenoh
 from sitl_support import ROOT, running_sitl
 
 from bridge.ros2 import topics
+from bridge.ros2.rmw import Attachment
 from bridge.ros2.topics import Graph
+from bridge.ros2.types import build, decode, encode
 from bridge.scenario import default_scenario, scenario_to_json
 
 INSTANCE, GCS_PORT, PORT = 33, 14733, 17533
 ENDPOINT = f"tcp/127.0.0.1:{PORT}"
 EXAMPLE = ROOT / "scenarios" / "zenoh" / "locked-down.json5"
-RESET = f"swerve/v{INSTANCE}/sim/reset"
+RESET = Graph.for_instance(INSTANCE).key(topics.RESET)  # 0/px4_33/swerve/sim/reset/...
+REQUEST, RESPONSE = f"{topics.RESET.type}_Request", f"{topics.RESET.type}_Response"
 
 
 def _client(user: str | None, password: str | None) -> zenoh.Session:
@@ -37,11 +41,17 @@ def _client(user: str | None, password: str | None) -> zenoh.Session:
     return zenoh.open(config)
 
 
-def _reset(session: zenoh.Session) -> list[bytes]:
-    payload = scenario_to_json(default_scenario())
+def _reset(session: zenoh.Session) -> list[bool | str]:
+    """Each reply to one reset request: the response's `success`, or the error's text."""
+    payload = encode(
+        build(REQUEST, scenario=scenario_to_json(default_scenario()).decode()), REQUEST
+    )
+    attachment = Attachment(1, time.time_ns(), b"acl-test-client!").encode()
     return [
-        reply.ok.payload.to_bytes() if reply.ok is not None else b"error"
-        for reply in session.get(RESET, payload=payload, timeout=2.0)
+        decode(reply.ok.payload.to_bytes(), RESPONSE).success
+        if reply.ok is not None
+        else reply.err.payload.to_bytes().decode(errors="replace")
+        for reply in session.get(RESET, payload=payload, attachment=attachment, timeout=2.0)
     ]
 
 
@@ -75,14 +85,14 @@ def test_only_an_operator_may_reset_the_world(tmp_path) -> None:
             while not seen and time.monotonic() < deadline:
                 time.sleep(0.05)
             assert seen, "the viewer (observe rule) sees no truth"
-            assert _reset(viewer) == []  # its query never reaches the queryable
+            assert _reset(viewer) == []  # its query never reaches the service
             assert _reset(anonymous) == []  # no credentials: no session with the hub at all
             assert not anonymous.info.peers_zid()
-            replies: list[bytes] = []
+            replies: list[bool | str] = []
             deadline = time.monotonic() + 5.0
             while not replies and time.monotonic() < deadline:
                 replies = _reset(runner)
-            assert replies == [b"ok"]
+            assert replies == [True]
         finally:
             sub.undeclare()
             for session in (viewer, runner, anonymous):

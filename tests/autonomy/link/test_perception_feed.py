@@ -10,7 +10,7 @@ from autonomy.link.perception import PerceptionFeed
 from bridge.errors import SwerveError
 from bridge.scenario import default_scenario
 from bridge.zenoh import Latest, SessionConfig, open_session
-from sitl.perception_pub import PerceptionPublisher, Pose, request_reset
+from sitl.perception_pub import PerceptionPublisher, Pose, parse_reset_request, request_reset
 from sitl.sensor import RaySensor
 from sitl.world import World
 
@@ -67,7 +67,7 @@ def test_frames_arrive_paired_and_stamped_at_the_sensor_rate(sessions) -> None:
     publisher.close()
 
 
-def test_reset_queryable_resets_to_the_given_scenario(sessions) -> None:
+def test_reset_service_resets_to_the_given_scenario(sessions) -> None:
     hub, spoke = sessions
     world = World(default_scenario())
     publisher = PerceptionPublisher(hub, "v4", world.scenario)
@@ -86,11 +86,10 @@ def test_reset_queryable_resets_to_the_given_scenario(sessions) -> None:
     wanted = replace(wanted, seed=wanted.seed + 5)
     request_reset(spoke, "v4", wanted, timeout=3.0)
     assert seen and seen[0].seed == wanted.seed and world.scenario.seed == wanted.seed
-    with pytest.raises(SwerveError, match="no simulator answered"):
+    with pytest.raises(SwerveError, match="/px4_9/swerve/sim/reset: no server answered"):
         request_reset(spoke, "v9", wanted, timeout=0.3)
-    replies = list(spoke.get("swerve/v4/sim/reset", payload=b"map: 3", timeout=3.0))
-    assert replies and replies[0].err is not None
-    assert b"map" in replies[0].err.payload.to_bytes()
+    with pytest.raises(SwerveError, match="expected a JSON scenario mapping, got b'map: 3'"):
+        parse_reset_request("map: 3")
     publisher.close()
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
@@ -11,10 +10,16 @@ import pytest
 
 from autonomy.link.perception import PerceptionFeed
 from autonomy.link.wake import WakePipe, wait_readable
-from autonomy.mission import MISSION_KEY, Mission, request_mission
+from autonomy.mission import MISSION_RESPONSE, Mission
+from autonomy.mission_client import request_mission
 from bridge.errors import SwerveError
+from bridge.ros2 import topics
+from bridge.ros2.rmw import RosNode
+from bridge.ros2.services import ServiceServer
+from bridge.ros2.swerve import vehicle_graph
+from bridge.ros2.types import build
 from bridge.scenario import default_scenario
-from bridge.zenoh import SessionConfig, open_session, vehicle_key
+from bridge.zenoh import SessionConfig, open_session
 
 
 def _open_fds() -> int:
@@ -64,9 +69,11 @@ def test_a_mission_fails_fast_when_the_process_flying_it_exits() -> None:
     endpoint = "tcp/127.0.0.1:17548"
     hub = open_session(SessionConfig(listen=(endpoint,)))
     client = open_session(SessionConfig(connect=(endpoint,)))
-    key = vehicle_key("v9", MISSION_KEY)
-    accept = hub.declare_queryable(  # accepts, then never reports a result
-        key, lambda q: q.reply(key, json.dumps({"accepted": "x"}).encode())
+    node = RosNode(hub, vehicle_graph("v9"), "accepts_only")
+    accept = ServiceServer(  # accepts, then never reports a result
+        node,
+        topics.MISSION,
+        lambda r: build(MISSION_RESPONSE, accepted=True, id=r.id, message="accepted"),
     )
     try:
         time.sleep(0.3)
@@ -77,6 +84,7 @@ def test_a_mission_fails_fast_when_the_process_flying_it_exits() -> None:
             request_mission(client, "v9", mission, 60.0, alive=lambda: time.monotonic() < dead_at)
         assert time.monotonic() - start < 5.0
     finally:
-        accept.undeclare()
+        accept.close()
+        node.close()
         client.close()
         hub.close()
