@@ -69,7 +69,7 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--serve",
         action="store_true",
-        help="stay up and fly missions sent to swerve/<v>/autonomy/mission (batch runner)",
+        help="stay up and serve the ROS 2 service /swerve/autonomy/mission (batch runner)",
     )
     p.add_argument(
         "--log-dir",

@@ -66,8 +66,11 @@ def read_request(
         raise RequestError("no rmw_zenoh attachment (sequence number, timestamp, client GID)")
     try:
         header = Attachment.decode(attachment)
-    except ValueError as exc:
-        raise RequestError(str(exc)) from None
+    except ValueError:
+        raise RequestError(
+            f"attachment: expected rmw_zenoh's 33 bytes (sequence number, timestamp, GID length "
+            f"16, GID), got {len(attachment)}: {attachment[:20].hex()}"
+        ) from None
     if header.sequence_number < 0 or header.source_timestamp < 0:
         raise RequestError(
             f"attachment: negative sequence number {header.sequence_number} or timestamp"

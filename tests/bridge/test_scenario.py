@@ -143,25 +143,28 @@ def test_json_codec_round_trips_tiny_and_huge_floats():
     s = parse_scenario({"sensor": {"noise": 0.00001}, "run": {"timeout": 1e3}})
     payload = scenario_to_json(s)
     assert b"1e-05" in payload  # the form PyYAML 1.1 used to read back as a string
-    assert scenario_from_json(payload, "sim/reset") == s
+    assert scenario_from_json(payload, "/swerve/sim/reset") == s
 
 
 @pytest.mark.parametrize(
     ("payload", "message"),
     [
-        (b'{"sensor": {"noise": NaN}}', "sim/reset: NaN is not a JSON number"),
-        (b'{"seed": 1, "seed": 2}', "sim/reset: seed: duplicate key"),
-        (b"map: 3", "sim/reset: not JSON (Expecting value), got b'map: 3'"),
-        (b"[" * 100_000, "sim/reset: not JSON"),
-        (b'{"sensor": {"noise": 1e999}}', "sim/reset: sensor.noise: expected a finite number"),
-        (b" " * (2 << 20), "sim/reset: payload of 2097152 bytes, at most 1048576"),
+        (b'{"sensor": {"noise": NaN}}', "/swerve/sim/reset: NaN is not a JSON number"),
+        (b'{"seed": 1, "seed": 2}', "/swerve/sim/reset: seed: duplicate key"),
+        (b"map: 3", "/swerve/sim/reset: not JSON (Expecting value), got b'map: 3'"),
+        (b"[" * 100_000, "/swerve/sim/reset: not JSON"),
+        (
+            b'{"sensor": {"noise": 1e999}}',
+            "/swerve/sim/reset: sensor.noise: expected a finite number",
+        ),
+        (b" " * (2 << 20), "/swerve/sim/reset: payload of 2097152 bytes, at most 1048576"),
     ],
 )
 def test_json_payloads_are_strict(payload, message):
     from bridge.scenario import scenario_from_json
 
     with pytest.raises(ConfigError) as info:
-        scenario_from_json(payload, "sim/reset")
+        scenario_from_json(payload, "/swerve/sim/reset")
     assert str(info.value).startswith(message) and "\n" not in str(info.value)
 
 

@@ -1,4 +1,5 @@
-"""Per-trial reset of a running `swerve sitl --lockstep` over `swerve/<v>/sim/reset` (inst. 21)."""
+"""Per-trial reset of a running `swerve sitl --lockstep` over its `/swerve/sim/reset` service
+(inst. 21)."""
 
 from __future__ import annotations
 

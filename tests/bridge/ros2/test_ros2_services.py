@@ -50,19 +50,14 @@ def test_service_hashes_are_ros2s_own(name: str) -> None:
 
 
 def test_swerve_service_hashes_agree_with_a_third_party_computation() -> None:
+    """zenoh-ros2-sdk's own REP 2011 hashing, from the .srv text alone."""
     from zenoh_ros2_sdk.utils import compute_service_type_hash
 
     for service in topics.SERVICE_TOPICS:
-        text = (
-            types.MSG_DIR / "swerve_msgs" / "srv" / f"{service.type.rsplit('/')[-1]}.srv"
-        ).read_text()
+        name = service.type.rsplit("/", 1)[1]
+        text = (types.MSG_DIR / "swerve_msgs" / "srv" / f"{name}.srv").read_text()
         request, _, response = text.partition("\n---\n")
-        strip = "\n".join(line.split("#")[0].rstrip() for line in request.splitlines())
-        theirs = compute_service_type_hash(
-            service.type,
-            strip.strip(),
-            "\n".join(line.split("#")[0].rstrip() for line in response.splitlines()).strip(),
-        )
+        theirs = compute_service_type_hash(service.type, request, response)
         assert types.type_hash(service.type) == theirs
 
 
