@@ -45,6 +45,14 @@ def test_a_read_without_a_pose_changes_nothing() -> None:
     assert newest([], 2) == newest(parsed(5, lpn(1)), 2)
 
 
-def test_the_status_is_json_with_every_figure() -> None:
-    status = FollowStatus(stamp=12.5, behind_s=0.04, latency_s=0.001, poses=10, stale=3)
-    assert status.to_json().startswith(b'{"stamp": 12.5, "behind_s": 0.04')
+def test_the_status_is_a_follow_status_message_with_every_figure() -> None:
+    from bridge.ros2 import topics
+    from bridge.ros2.types import decode, encode
+
+    status = FollowStatus(12.5, behind_s=0.04, latency_s=0.001, poses=10, stale=3, max_behind_s=2.5)
+    wire = encode(status.to_message(), topics.FOLLOW.type)
+    back = decode(wire, topics.FOLLOW.type)
+    assert (back.stamp.sec, back.stamp.nanosec) == (12, 500_000_000)
+    assert (back.behind_s, back.latency_s, back.poses, back.stale, back.max_behind_s) == (
+        0.04, 0.001, 10, 3, 2.5,
+    )  # fmt: skip
