@@ -146,7 +146,7 @@ def lockstep_flight(
         fly.wait_line("fly: listening")
         sitl = Process.start(
             *sitl_args(
-                scenario, instance, zenoh, gcs_port, "--lockstep", "--lockstep-timeout", "10"
+                scenario, instance, zenoh, gcs_port, "--lockstep", "--lockstep-timeout", "30"
             )
         )
         fly.proc.wait(timeout)

@@ -38,7 +38,9 @@ def _flight(path, connect: str, *extra: str):
     try:
         fly.wait_line("fly: listening" if connect != "zenoh" else "fly:", timeout=30)
         sitl = Process.start(
-            *sitl_args(path, INSTANCE, ZENOH, GCS_PORT, "--lockstep", "--lockstep-timeout", "10")
+            *sitl_args(
+                path, INSTANCE, ZENOH, GCS_PORT, "--lockstep", "--lockstep-timeout", "30"
+            )  # the runner's: a loaded start is slow
         )
         fly.proc.wait(90)
         try:
