@@ -286,15 +286,30 @@ class SitlNode:
             infos = sim.advance(self._setpoint, end - t)
             ap.set_time(sim.time_us)
             self.stats.chunks += 1
-            # Perception first: its way to the autonomy (Zenoh) is the longer one, so the
-            # step's telemetry, sent next, arrives with it rather than before it.
-            for info in infos:
-                self._on_world_step(info)
             last = sim.time_us + PHYSICS_US > target_us
-            self._send_due(force if last else ())
+            for info in infos:
+                self._on_collisions(info)
+            if last and force:
+                # The end of a lockstep period: what the autonomy waits for goes out first,
+                # the telemetry it plans from, then the perception frame (the autonomy takes
+                # the telemetry in while the frame is encoded); everything nobody waits on
+                # (streams of links no client talks MAVLink on, the GCS link) only after the
+                # hand-off, while the autonomy plans.
+                rest = self._send_awaited(force)
+                for info in infos:
+                    self._to_step_listeners(info)
+                rest()
+            else:
+                for info in infos:
+                    self._to_step_listeners(info)
+                self._send_due(force if last else ())
             self._send_broadcast()
 
     def _on_world_step(self, info: StepInfo) -> None:
+        self._on_collisions(info)
+        self._to_step_listeners(info)
+
+    def _on_collisions(self, info: StepInfo) -> None:
         for c in info.collisions:
             self.stats.collisions += 1
             what = "a wall" if c.kind == "static" else f"obstacle {c.obstacle}"
@@ -305,6 +320,8 @@ class SitlNode:
             # A parked, disarmed vehicle is not wrecked by an obstacle sweeping over it.
             if self.sim.scenario.run.on_collision == "crash" and self.autopilot.commander.armed:
                 self.autopilot.commander.crash("Vehicle crashed")
+
+    def _to_step_listeners(self, info: StepInfo) -> None:
         for listener in self._listeners:
             try:
                 listener(info)
@@ -325,24 +342,39 @@ class SitlNode:
             self._to_api_listeners(replies)
 
     def _send_due(self, force: tuple[str, ...] = ()) -> None:
+        """The streams every link is due now (the API link's with `force`d ones too)."""
+        self._send_awaited(force)()
+
+    def _send_awaited(self, force: tuple[str, ...]) -> Callable[[], None]:
+        """`_send_due(force)` in two parts: now, what a lockstep client waits for (the API
+        listeners' messages up to the instant's odometry, and the API link's datagram if a
+        client talks MAVLink on it); the returned function sends the rest. Every link gets
+        the same messages in the same order as from `_send_due`."""
         ap = self.autopilot
-        for i, link in enumerate(self.links):
-            names = ap.due_names(i, force if i == 0 else ())
-            if names:
-                if i == 0 and self._api_listeners:
-                    # The ROS 2 interface first, in the datagram's order, fed up to the
-                    # instant's odometry (what a lockstep client waits for) before the rest
-                    # is even built: a Zenoh-only client switches no MAVLink stream off, so
-                    # the API link streams PX4's full rates, whose building and packing
-                    # would delay it.
-                    cut = names.index(ODOMETRY) + 1 if ODOMETRY in names else len(names)
-                    for part in (names[:cut], names[cut:]):
-                        if part:
-                            self._to_api_listeners(ap.build(part))
-                msgs = ap.build(names)  # built once: the MAVLink datagram keeps its order
-                link.send_many(msgs)
-                if any(m.get_type() == "HEARTBEAT" for m in msgs):
-                    self._heartbeat_wall[i] = time.monotonic()
+        names = [ap.due_names(i, force if i == 0 else ()) for i in range(len(self.links))]
+        api, listeners = names[0], bool(self._api_listeners)
+        cut = api.index(ODOMETRY) + 1 if ODOMETRY in api else len(api)
+        if listeners and api[:cut]:
+            self._to_api_listeners(ap.build(api[:cut]))
+        # A link nobody ever sent a valid packet to has no MAVLink client waiting on it.
+        first = [0] if api and self.links[0].stats.received else []
+        for i in first:
+            self._send_names(i, api)
+
+        def rest() -> None:
+            if listeners and api[cut:]:
+                self._to_api_listeners(ap.build(api[cut:]))
+            for i, link_names in enumerate(names):
+                if link_names and i not in first:
+                    self._send_names(i, link_names)
+
+        return rest
+
+    def _send_names(self, i: int, names: list[str]) -> None:
+        msgs = self.autopilot.build(names)
+        self.links[i].send_many(msgs)
+        if any(m.get_type() == "HEARTBEAT" for m in msgs):
+            self._heartbeat_wall[i] = time.monotonic()
 
     def _heartbeat_floor(self, wall: float) -> None:
         """At least one HEARTBEAT per wall second, however slowly simulation time runs

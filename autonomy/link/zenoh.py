@@ -34,7 +34,7 @@ from autonomy.link.base import (
 from autonomy.link.wake import WakePipe, wait_readable
 from bridge.errors import SwerveError
 from bridge.mavlink import body_to_ned
-from bridge.ros2 import topics
+from bridge.ros2 import fastcdr, topics
 from bridge.ros2.fmu import MODE_NAMES
 from bridge.ros2.rmw import RosNode
 from bridge.ros2.types import build, msg_class
@@ -81,7 +81,9 @@ class ZenohLink(VehicleLink):
         self._mode = self.node.publisher(topics.OFFBOARD_CONTROL_MODE)
         self._setpoints = self.node.publisher(topics.TRAJECTORY_SETPOINT)
         self._commands = self.node.publisher(topics.VEHICLE_COMMAND)
-        self.node.subscription(topics.VEHICLE_ODOMETRY, self._on_odometry, direct=True)
+        self.node.subscription(
+            topics.VEHICLE_ODOMETRY, self._on_odometry, direct=True, decode=fastcdr.unpack_odometry
+        )
         self.node.subscription(topics.VEHICLE_STATUS, self._on_status, direct=True)
         self.node.subscription(topics.VEHICLE_COMMAND_ACK, self._on_ack, direct=True)
 
@@ -183,30 +185,26 @@ class ZenohLink(VehicleLink):
         stamp_us = setpoint.stamp_ms * 1000
         last = self._mode_sent
         if last is None or last[0] != flags or not 0 <= stamp_us - last[1] < MODE_PERIOD_US:
-            self._mode.put(
-                build(
-                    topics.OFFBOARD_CONTROL_MODE.type,
-                    timestamp=stamp_us,
-                    position=flags[0],
-                    velocity=flags[1],
-                    acceleration=flags[2],
+            self._mode.put_cdr(fastcdr.pack_mode(stamp_us, *flags))
+            self._mode_sent = (flags, stamp_us)
+        payload = fastcdr.pack_setpoint(stamp_us, p, v, a, setpoint.yaw, setpoint.yaw_rate)
+        if payload is not None:  # the message's bytes, packed straight from the floats
+            self._setpoints.put_cdr(payload)
+        else:
+            import numpy as np
+
+            f32 = np.float32
+            self._setpoints.put(
+                self._setpoint_cls(
+                    stamp_us,
+                    np.array(p, f32),
+                    np.array(v, f32),
+                    np.array(a, f32),
+                    np.full(3, math.nan, f32),
+                    setpoint.yaw,
+                    setpoint.yaw_rate,
                 )
             )
-            self._mode_sent = (flags, stamp_us)
-        import numpy as np
-
-        f32 = np.float32
-        self._setpoints.put(
-            self._setpoint_cls(
-                stamp_us,
-                np.array(p, f32),
-                np.array(v, f32),
-                np.array(a, f32),
-                np.full(3, math.nan, f32),
-                setpoint.yaw,
-                setpoint.yaw_rate,
-            )
-        )
         self.counters.setpoints_sent += 1
 
     def command(self, command: int, params: tuple[float, ...], timeout: float = 3.0) -> int:

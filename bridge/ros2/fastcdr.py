@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -87,3 +88,98 @@ def decode(cls: Any, payload: bytes, name: str) -> Any | None:
     if codec is None or len(payload) != codec[0].size or payload[:4] != HEADER:
         return None
     return codec[2](cls, payload)
+
+
+# -- straight from Python floats: no message object, no NumPy arrays -------------------------
+# The hot paths (the SITL's odometry, the autonomy's setpoints) hold plain floats; packing
+# them with struct's `f` rounds each to float32 as NumPy does (the same C cast), so the bytes
+# are those of the message path. struct refuses what overflows float32 (NumPy makes it inf):
+# then these return None and the caller takes the message path.
+NAN = float("nan")
+_NAN9 = (NAN,) * 9
+
+
+def pack_odometry(
+    timestamp: int,
+    timestamp_sample: int,
+    pose_frame: int,
+    position: tuple[float, ...],
+    q: tuple[float, ...],
+    velocity_frame: int,
+    velocity: tuple[float, ...],
+    angular_velocity: tuple[float, ...],
+    reset_counter: int,
+    quality: int,
+) -> bytes | None:
+    """A VehicleOdometry's CDR with NaN variances (as PX4 sends them unknown), or None."""
+    try:
+        return _ODOMETRY.pack(
+            HEADER, timestamp, timestamp_sample, pose_frame, *position, *q, velocity_frame,
+            *velocity, *angular_velocity, *_NAN9, reset_counter, quality,
+        )  # fmt: skip
+    except OverflowError:
+        return None
+
+
+def pack_setpoint(
+    timestamp: int,
+    position: tuple[float, ...],
+    velocity: tuple[float, ...],
+    acceleration: tuple[float, ...],
+    yaw: float,
+    yawspeed: float,
+) -> bytes | None:
+    """A TrajectorySetpoint's CDR with NaN jerk (not controlled), or None."""
+    try:
+        return _SETPOINT.pack(
+            HEADER, timestamp, *position, *velocity, *acceleration, NAN, NAN, NAN, yaw, yawspeed
+        )
+    except OverflowError:
+        return None
+
+
+def pack_mode(timestamp: int, position: bool, velocity: bool, acceleration: bool) -> bytes:
+    """An OffboardControlMode's CDR selecting position, velocity and/or acceleration."""
+    return _MODE.pack(HEADER, timestamp, position, velocity, acceleration, False, False, False,
+                      False)  # fmt: skip
+
+
+@dataclass(frozen=True, slots=True)
+class Odometry:
+    """What a VehicleOdometry's reader uses, as Python floats (each exactly its float32)."""
+
+    timestamp: int
+    position: tuple[float, float, float]
+    q: tuple[float, float, float, float]
+    velocity_frame: int
+    velocity: tuple[float, float, float]
+    angular_velocity: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class TrajectorySetpoint:
+    """A TrajectorySetpoint as Python floats (each exactly its float32)."""
+
+    timestamp: int
+    position: tuple[float, float, float]
+    velocity: tuple[float, float, float]
+    acceleration: tuple[float, float, float]
+    jerk: tuple[float, float, float]
+    yaw: float
+    yawspeed: float
+
+
+def unpack_odometry(payload: bytes) -> Odometry | None:
+    """The odometry of a little-endian payload of the exact size, else None."""
+    if len(payload) != _ODOMETRY.size or payload[:4] != HEADER:
+        return None
+    v = _ODOMETRY.unpack(payload)
+    return Odometry(v[1], v[4:7], v[7:11], v[11], v[12:15], v[15:18])
+
+
+def unpack_setpoint(payload: bytes) -> TrajectorySetpoint | None:
+    """The setpoint of a little-endian payload of the exact size, else None."""
+    if len(payload) != _SETPOINT.size or payload[:4] != HEADER:
+        return None
+    v = _SETPOINT.unpack(payload)
+    return TrajectorySetpoint(v[1], v[2:5], v[5:8], v[8:11], v[11:14], v[14], v[15])

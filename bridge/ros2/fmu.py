@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from bridge.ros2 import topics
+from bridge.ros2 import fastcdr, topics
 from bridge.ros2.rmw import DropLog, RosNode
 from bridge.ros2.types import build, msg_class
 
@@ -215,7 +215,12 @@ class AutopilotTopics:
         self._armed = False
         self._subs = [
             node.subscription(topics.OFFBOARD_CONTROL_MODE, self._on_mode, direct=True),
-            node.subscription(topics.TRAJECTORY_SETPOINT, self._on_setpoint, direct=True),
+            node.subscription(
+                topics.TRAJECTORY_SETPOINT,
+                self._on_setpoint,
+                direct=True,
+                decode=fastcdr.unpack_setpoint,
+            ),
             node.subscription(topics.VEHICLE_COMMAND, self._on_command),
         ]
 
@@ -272,14 +277,24 @@ class AutopilotTopics:
         publisher = self._pub[topics.VEHICLE_ODOMETRY.name]
         if not publisher.wanted and not self._latch:
             return
-        f32 = np.float32
-        nan3 = np.full(3, math.nan, f32)
         q = tuple(msg.q)
         # MAVLink's ODOMETRY carries body-FRD velocity (child_frame_id), as PX4 sends it:
         # passed on as is (VELOCITY_FRAME_BODY_FRD), so every subscriber converts the same
         # float32 values the same way a MAVLink client does.
         body = msg.child_frame_id != MAV_FRAME_LOCAL_NED
         velocity_frame = VELOCITY_FRAME_BODY_FRD if body else VELOCITY_FRAME_NED
+        payload = fastcdr.pack_odometry(
+            self.last_us, self.last_us, 1, (msg.x, msg.y, msg.z), q, velocity_frame,
+            (msg.vx, msg.vy, msg.vz), (msg.rollspeed, msg.pitchspeed, msg.yawspeed),
+            msg.reset_counter & 0xFF, 0,
+        )  # fmt: skip
+        if payload is not None:  # the same bytes as the message below, without building it
+            publisher.put_cdr(payload)
+            self._latched[topics.VEHICLE_ODOMETRY.name] = payload
+            self.telemetry += 1
+            return
+        f32 = np.float32
+        nan3 = np.full(3, math.nan, f32)
         self._latched[topics.VEHICLE_ODOMETRY.name] = publisher.put(
             self._odometry(
                 self.last_us,

@@ -177,8 +177,10 @@ class RosSubscription:
         *,
         direct: bool = False,
         raw: Callable[[str, bytes, int], None] | None = None,
+        decode: Callable[[bytes], Any] | None = None,
     ) -> None:
         self.topic = topic
+        self._fast = decode
         self.name = node.graph.topic_name(topic)
         self.key = node.graph.key(topic)
         self.drops = DropLog(self.name)
@@ -214,7 +216,13 @@ class RosSubscription:
             self.drops.drop(f"rejected: {type(exc).__name__}: {exc}")
 
     def decode(self, payload: bytes) -> Any:
-        """The message of one payload (a subclass may decode into its own types)."""
+        """The message of one payload (a subclass may decode into its own types); a `decode`
+        given at construction goes first, and None from it means the topic's own decoder."""
+        fast = self._fast
+        if fast is not None:
+            message = fast(payload)
+            if message is not None:
+                return message
         return decode(payload, self.topic.type)
 
     def close(self) -> None:
@@ -278,9 +286,15 @@ class RosNode:
         return pub
 
     def subscription(
-        self, topic: Topic, callback: Callable[[Any], None], *, direct: bool = False
+        self,
+        topic: Topic,
+        callback: Callable[[Any], None],
+        *,
+        direct: bool = False,
+        decode: Callable[[bytes], Any] | None = None,
     ) -> RosSubscription:
-        sub = RosSubscription(self, topic, callback, direct=direct)
+        """`decode`: a faster decoder of the topic's payloads (None: not this one)."""
+        sub = RosSubscription(self, topic, callback, direct=direct, decode=decode)
         self._entities.append(sub)
         return sub
 
