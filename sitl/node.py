@@ -117,6 +117,12 @@ class SitlNode:
         # Zenoh), and everything the API link sends, for that interface to publish.
         self._inbox: queue.SimpleQueue[Any] = queue.SimpleQueue()
         self._api_listeners: list[ApiListener] = []
+        # Lockstep: the datagrams of a period that no client waits for (the GCS link's, the
+        # API link's while no client talks MAVLink on it) are held, in order, and sent once the
+        # period's telemetry and perception are out: they cost the SITL its time while the
+        # autonomy plans instead of before it can.
+        self._held: list[list[list[Any]]] = [[] for _ in self.links]
+        self._holding = False
         self._wake_r, self._wake_w = os.pipe()
         os.set_blocking(self._wake_r, False)
         os.set_blocking(self._wake_w, False)
@@ -275,6 +281,14 @@ class SitlNode:
     def _advance_to(self, target_us: int, force: tuple[str, ...] = ()) -> None:
         """Fly to `target_us` in chunks that end at every world step and stream deadline;
         `force`: messages sent at the end too, with whatever streams are due then."""
+        self._holding = self.config.lockstep
+        try:
+            self._fly_chunks(target_us, force)
+        finally:
+            self._holding = False
+            self._send_held()
+
+    def _fly_chunks(self, target_us: int, force: tuple[str, ...]) -> None:
         sim, ap = self.sim, self.autopilot
         while sim.time_us + PHYSICS_US <= target_us:
             t = sim.time_us
@@ -372,9 +386,26 @@ class SitlNode:
 
     def _send_names(self, i: int, names: list[str]) -> None:
         msgs = self.autopilot.build(names)
-        self.links[i].send_many(msgs)
+        self._send_link(i, msgs)
         if any(m.get_type() == "HEARTBEAT" for m in msgs):
             self._heartbeat_wall[i] = time.monotonic()
+
+    def _send_link(self, i: int, msgs: list[Any]) -> None:
+        """One datagram's worth of messages for link `i`: now, or held until the period's
+        hand-off (same datagrams, same order) while a lockstep period is flown."""
+        if self._holding and not (i == 0 and self.links[0].stats.received):
+            self._held[i].append(msgs)
+            return
+        if self._held[i]:
+            self._send_held(i)
+        self.links[i].send_many(msgs)
+
+    def _send_held(self, only: int | None = None) -> None:
+        for i, held in enumerate(self._held):
+            if held and only in (None, i):
+                self._held[i] = []
+                for msgs in held:
+                    self.links[i].send_many(msgs)
 
     def _heartbeat_floor(self, wall: float) -> None:
         """At least one HEARTBEAT per wall second, however slowly simulation time runs
@@ -399,8 +430,8 @@ class SitlNode:
     def _send_broadcast(self) -> None:
         msgs = self.autopilot.drain_broadcast()
         if msgs:
-            for link in self.links:
-                link.send_many(msgs)
+            for i in range(len(self.links)):
+                self._send_link(i, msgs)
 
     def _poll(self, timeout: float) -> None:
         """Wait on the sockets (without `_loop`: injected messages are handled meanwhile),

@@ -149,7 +149,9 @@ class RosPublisher:
         self._publisher.put(payload, attachment=attachment)
 
     def matched(self) -> bool:
-        return bool(self._publisher.matching_status.matching)
+        # The listener's flag first (an attribute read); only while it says no, ask Zenoh,
+        # which answers at once also before the listener heard of a new subscriber.
+        return self.wanted or bool(self._publisher.matching_status.matching)
 
     def close(self) -> None:
         if self._token is not None:

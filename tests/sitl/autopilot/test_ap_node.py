@@ -11,7 +11,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from bridge.scenario import parse_scenario
 from sitl.autopilot import modes
 from sitl.autopilot.commander import BOOT_TIME
-from sitl.node import NodeConfig, SitlNode
+from sitl.node import ODOMETRY, NodeConfig, SitlNode
 from sitl.simulation import StepInfo
 
 INSTANCE, GCS_PORT = 19, 14669
@@ -145,4 +145,80 @@ def test_lockstep_token_injected_while_waiting_steps_on_the_injecting_thread() -
     finally:
         node.stop()
         loop.join(5.0)
+        node.close()
+
+
+def test_lockstep_period_hands_off_what_is_awaited_first_and_holds_the_rest() -> None:
+    """At the end of a lockstep period the telemetry a client waits for goes out before the
+    perception frame (the ROS 2 interface's messages up to the odometry; the API link's
+    datagram once a client talks MAVLink on it), and the datagrams nobody waits for (the GCS
+    link's, the API link's without a client) only after the frame, each link's in order."""
+    import socket
+
+    from sitl.node import LOCKSTEP_TELEMETRY
+
+    scenario = parse_scenario({"name": "calm"}, "test")
+    node = SitlNode(scenario, NodeConfig(instance=INSTANCE, gcs_port=GCS_PORT, lockstep=True))
+    events: list[tuple[str, int, list[str], int]] = []  # (what, link, message names, time ms)
+    parsers = [mavlink.MAVLink(None) for _ in node.links]
+
+    def tap(i: int):
+        def on(buf: bytes, sent: bool) -> None:
+            if sent:
+                msgs = parsers[i].parse_buffer(buf) or []
+                stamp = max((getattr(m, "time_boot_ms", -1) for m in msgs), default=-1)
+                events.append(("datagram", i, [m.get_type() for m in msgs], stamp))
+
+        return on
+
+    for i, link in enumerate(node.links):
+        link.tap = tap(i)
+
+    def on_api(msgs: list) -> None:
+        events.append(("ros2", 0, [m.get_type() for m in msgs], node.sim.time_us // 1000))
+
+    node.add_api_listener(on_api)
+    node.add_step_listener(
+        lambda info: (
+            events.append(("frame", -1, [], round(info.time * 1000)))
+            if info.scan is not None
+            else None
+        )
+    )
+    period = node.clock.period_us
+    client = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    client.bind(("127.0.0.1", node.links[0].remote[1]))
+    try:
+
+        def fly_period() -> list[tuple[str, int, list[str], int]]:
+            events.clear()
+            node._advance_to(node.sim.time_us + period, LOCKSTEP_TELEMETRY)
+            return list(events)
+
+        for _ in range(3):
+            fly_period()
+        got = fly_period()  # no MAVLink client yet: every datagram after the frame
+        frame = next(k for k, e in enumerate(got) if e[0] == "frame")
+        odometry = [k for k, e in enumerate(got) if e[0] == "ros2" and ODOMETRY in e[2]]
+        assert odometry and odometry[-1] < frame  # the period's odometry before its frame
+        datagrams = [k for k, e in enumerate(got) if e[0] == "datagram"]
+        assert datagrams and min(datagrams) > frame
+        for i in range(len(node.links)):
+            stamps = [e[3] for e in got if e[0] == "datagram" and e[1] == i and e[3] >= 0]
+            assert stamps and stamps == sorted(stamps)
+
+        heartbeat = mavlink.MAVLink(None, 255, 190).heartbeat_encode(6, 8, 0, 0, 0)
+        client.sendto(heartbeat.pack(mavlink.MAVLink(None, 255, 190)), node.links[0].config.bind)
+        deadline = time.monotonic() + 5.0
+        while not node.links[0].stats.received and time.monotonic() < deadline:
+            node._poll(0.05)
+        assert node.links[0].stats.received
+        got = fly_period()  # a client on the API link: its telemetry before the frame
+        frame = next(k for k, e in enumerate(got) if e[0] == "frame")
+        api = [k for k, e in enumerate(got) if e[0] == "datagram" and e[1] == 0]
+        gcs = [k for k, e in enumerate(got) if e[0] == "datagram" and e[1] == 1]
+        assert ODOMETRY in got[api[-1]][2] and api[-1] < frame
+        assert gcs and min(gcs) > frame
+    finally:
+        client.close()
         node.close()
