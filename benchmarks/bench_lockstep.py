@@ -158,8 +158,9 @@ def _transport(
     """Per lockstep step t -> t + 100 ms: (step wall time, SITL work, transport), in s.
 
     Step: the autonomy sends the token for t -> it holds telemetry and frame of t + 100.
-    SITL work (traced in that process): the token decoded -> the frame starts to go out.
-    Transport is the rest: the token's way in, the frame's and telemetry's way back.
+    SITL work (traced in that process): the token decoded -> the period's hand-off starts
+    (its telemetry, then its frame, begin to go out). Transport is the rest: the token's way
+    in, the telemetry's and the frame's way back.
     """
     from benchmarks.traced_sitl import load_trace
 
@@ -229,12 +230,13 @@ def bench_links(scenario_path: Path, repeat: int = 1) -> None:
             trace = Path(tempfile.mkdtemp()) / f"{connect}-trace.json"
             result, timed, _ = _fly(scenario_path, lockstep=True, trace=trace, connect=connect)
             gap = np.asarray(timed.tick_gap)
-            _, _work, transport = _transport(timed.token_sent, timed.tick_ready, trace)
+            _, work, transport = _transport(timed.token_sent, timed.tick_ready, trace)
             rows[connect] = (result, gap, transport)
             speed, load = len(gap) * 0.1 / gap.sum(), os.getloadavg()[0]
             print(f"lockstep flight over {connect}: {result.outcome}, {speed:.1f}x real time, "
                   f"load {load:.1f}")  # fmt: skip
             print(f"  wall per 0.1 s control step   {summary_ms(gap)}")
+            print(f"  SITL stepping work, traced    {summary_ms(work)}")
             print(f"  transport per step, traced    {summary_ms(transport)}  (n={len(transport)})")
         step = np.median(rows["zenoh"][1]) / np.median(rows["mavlink"][1])
         ratio = np.median(rows["zenoh"][2]) / np.median(rows["mavlink"][2])

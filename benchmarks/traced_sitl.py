@@ -4,9 +4,10 @@
 
 Runs the real `swerve sitl SITL-ARGS...` and records, on the system-wide monotonic clock
 (`time.perf_counter_ns` is CLOCK_MONOTONIC on Linux, so two processes' stamps compare), when
-each token arrived (received and decoded, before the autopilot acts on it) and when each
-perception frame started to be published, keyed by simulation time in ms. Written when the
-SITL exits (SIGINT).
+each token arrived (received and decoded, before the autopilot acts on it) and when the
+period's hand-off started (the first of its telemetry and its perception frame to go out:
+a lockstep period sends the telemetry first), keyed by simulation time in ms. Written when
+the SITL exits (SIGINT).
 """
 
 from __future__ import annotations
@@ -20,12 +21,14 @@ from typing import Any
 def main(argv: list[str]) -> int:
     from scenarios.cli import main as swerve
     from sitl.autopilot.autopilot import Autopilot
+    from sitl.node import SitlNode
     from sitl.perception_pub import PerceptionPublisher
 
     out, sitl_args = argv[0], argv[1:]
     tokens: dict[int, int] = {}
     frames: dict[int, int] = {}
     handle, publish = Autopilot.handle, PerceptionPublisher.publish
+    send_awaited = SitlNode._send_awaited
 
     def traced_handle(self: Autopilot, msg: Any, link: int) -> list[Any]:
         if link == 0 and msg.get_type() == "SET_POSITION_TARGET_LOCAL_NED":
@@ -36,7 +39,12 @@ def main(argv: list[str]) -> int:
         frames.setdefault(round(frame.scan.stamp * 1000), time.perf_counter_ns())
         publish(self, frame)
 
+    def traced_send_awaited(self: SitlNode, force: tuple[str, ...]) -> Any:
+        frames.setdefault(self.sim.time_us // 1000, time.perf_counter_ns())
+        return send_awaited(self, force)
+
     Autopilot.handle = traced_handle  # type: ignore[method-assign]
+    SitlNode._send_awaited = traced_send_awaited  # type: ignore[method-assign]
     PerceptionPublisher.publish = traced_publish  # type: ignore[method-assign]
     try:
         return swerve(["sitl", *sitl_args])
