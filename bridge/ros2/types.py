@@ -41,19 +41,19 @@ class CdrDecodeError(ValueError):
 
 def msg_files(root: Path = MSG_DIR) -> dict[str, Path]:
     """`pkg/msg/Name` -> its `.msg` file, for every package under `root`."""
-    files: dict[str, Path] = {}
-    for package in PACKAGES:
-        for path in sorted((root / package / "msg").glob("*.msg")):
-            files[f"{package}/msg/{path.stem}"] = path
-    return files
+    return _definition_files(root, "msg")
 
 
 def srv_files(root: Path = MSG_DIR) -> dict[str, Path]:
     """`pkg/srv/Name` -> its `.srv` file, for every package under `root`."""
+    return _definition_files(root, "srv")
+
+
+def _definition_files(root: Path, kind: str) -> dict[str, Path]:
     files: dict[str, Path] = {}
     for package in PACKAGES:
-        for path in sorted((root / package / "srv").glob("*.srv")):
-            files[f"{package}/srv/{path.stem}"] = path
+        for path in sorted((root / package / kind).glob(f"*.{kind}")):
+            files[f"{package}/{kind}/{path.stem}"] = path
     return files
 
 

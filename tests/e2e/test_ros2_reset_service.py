@@ -10,11 +10,11 @@ response, and the simulator must fly on in the world of the last reset that took
 from __future__ import annotations
 
 import json
-import shutil
 import time
 from pathlib import Path
 
 from fly_support import watch_truth
+from ros2_sdk import sdk_with
 from sitl_support import ROOT, running_sitl
 
 INSTANCE, GCS_PORT, PORT = 35, 14735, 17535
@@ -24,19 +24,7 @@ SRV_DIR = ROOT / "bridge" / "schemas" / "msg" / "swerve_msgs" / "srv"
 
 def _sdk(tmp: Path):
     """The SDK, its registry reading swerve_msgs' .srv files, its session on the SITL's hub."""
-    import zenoh_ros2_sdk as sdk
-    from zenoh_ros2_sdk import message_registry
-
-    target = tmp / "swerve_msgs" / "srv"
-    target.mkdir(parents=True)
-    for path in SRV_DIR.glob("*.srv"):
-        shutil.copy(path, target / path.name)
-    message_registry._registry = message_registry.MessageRegistry(str(tmp))
-    if sdk.ZenohSession._instance is not None:
-        sdk.ZenohSession._instance.session.close()
-        sdk.ZenohSession._instance = None
-    sdk.ZenohSession.get_instance("127.0.0.1", PORT)
-    return sdk
+    return sdk_with(tmp, PORT, "swerve_msgs/srv", SRV_DIR.glob("*.srv"))
 
 
 def test_a_third_party_client_resets_the_sitl_over_its_ros2_service(tmp_path) -> None:
