@@ -373,3 +373,18 @@ def test_the_table_slices_give_432_flights_per_combination_over_all_27_settings(
     assert len(dataset.combinations) == 9 and dataset.trials.draw == "per_trial"
     assert {m.scenario.vehicle.model for m in maps} == {model}
     assert {m.scenario.autonomy.profile for m in maps} == {"reference"}
+
+
+def test_the_more_slice_flies_other_trials_of_the_same_maps_for_fullrange_local() -> None:
+    slice_, more = (
+        load_dataset(SCENARIOS / f"{n}.yaml") for n in ("dataset1_slice", "dataset1_slice_more")
+    )
+    a, b = expand_maps(slice_), expand_maps(more)
+    same = [(m.map_id, dataclasses.replace(m.scenario, name="")) for m in a]
+    assert same == [
+        (m.map_id, dataclasses.replace(m.scenario, name="")) for m in b
+    ]  # same maps, draws
+    old = {(m.map_id, i) for m in a for i in selected_trials(slice_, m)}
+    new = {(m.map_id, i) for m in b for i in selected_trials(more, m)}
+    assert len(new) == 432 and len(old & new) < 40  # another subset, a few trials shared
+    assert [(c.planner, c.gaze) for c in more.combinations] == [("local_primitives", "fullrange")]
