@@ -8,6 +8,7 @@ between flights. The parent is the only writer of the store.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import queue
 import signal
 import sys
@@ -43,6 +44,13 @@ def _worker_main(instance: int, directory: str, tasks: mp.Queue, results: mp.Que
         with (Path(directory) / ERRORS_LOG).open("a") as handle:
             handle.write(f"{exc}\n")
         sys.exit(1)
+    except SystemExit as exc:
+        # SIGTERM (the parent stops us, or died): the pair is down by now. End here rather
+        # than in the interpreter's shutdown, which waits for every non-daemon thread, and a
+        # Zenoh callback thread cut short by the signal may never end: a killed runner
+        # left its workers behind for good.
+        sys.stderr.flush()
+        os._exit(exc.code if isinstance(exc.code, int) else 1)
 
 
 def run_local(

@@ -127,6 +127,23 @@ def test_each_row_names_the_draw_of_the_obstacles_it_flew(reference):
         assert np.hypot(*(expected.positions - np.array(start)).T).min() > 8.0
 
 
+def _session_alive(sid: int) -> list[int]:
+    """Processes of session `sid` still running (zombies wait only for their reaper)."""
+    alive = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            if os.getsid(int(entry.name)) != sid:
+                continue
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            continue  # ended meanwhile
+        if state != "Z":
+            alive.append(int(entry.name))
+    return alive
+
+
 def test_resume_after_sigkill_loses_and_repeats_nothing(dataset, reference, tmp_path):
     proc = swerve_run(dataset, tmp_path, "--workers", "2", "--first-instance", "74",
                       start_new_session=True)  # fmt: skip
@@ -143,6 +160,11 @@ def test_resume_after_sigkill_loses_and_repeats_nothing(dataset, reference, tmp_
     assert proc.poll() is None, f"the batch ended before it could be killed: {proc.stdout.read()}"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(10)
+    # Its workers and their sitl + fly pairs end with it (the runner led its own session).
+    deadline = time.monotonic() + 30
+    while _session_alive(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not _session_alive(proc.pid), f"left behind: {_session_alive(proc.pid)}"
     with sqlite3.connect(db) as conn:
         kept = conn.execute("SELECT COUNT(*) FROM flights").fetchone()[0]
     assert 2 <= kept < FLIGHTS
