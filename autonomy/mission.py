@@ -28,12 +28,13 @@ from autonomy.node import FlightResult
 from bridge.config import decode_json, encode_json
 from bridge.errors import SwerveError
 from bridge.ros2 import topics
-from bridge.ros2.types import build
+from bridge.ros2.services import ServiceServer, request_type, response_type
+from bridge.ros2.types import build, time_msg
 from bridge.scenario import Scenario, parse_scenario, scenario_to_dict
 
 MISSION_SOURCE = topics.MISSION.name  # how mission errors name their source
-MISSION_REQUEST = f"{topics.MISSION.type}_Request"
-MISSION_RESPONSE = f"{topics.MISSION.type}_Response"
+MISSION_REQUEST = request_type(topics.MISSION)
+MISSION_RESPONSE = response_type(topics.MISSION)
 NODE_NAME = "swerve_mission"
 MAX_PENDING = 8  # missions accepted but not yet flying; the batch runner sends one at a time
 TRUTH_CATCH_UP_S = 10.0  # wall s a log waits for the truth of the flight's last instant
@@ -380,7 +381,6 @@ def serve(options: FlyOptions, session: Any, stop: threading.Event) -> None:
     from autonomy.link.zenoh import graph_of
     from autonomy.planners.base import available as planners
     from bridge.ros2.rmw import RosNode
-    from bridge.ros2.services import ServiceServer
 
     for package, names in (("planners", planners()), ("gaze", gazes())):
         for name in names:
@@ -436,11 +436,10 @@ def _response(accepted: bool, mission_id: str, message: str) -> Any:
 
 def result_message(report: dict) -> Any:
     """A swerve_msgs/MissionResult of a mission's report (`summary` plus id and reason)."""
-    now = time.time_ns()
     nan = float("nan")
     return build(
         topics.MISSION_RESULT.type,
-        stamp=build("builtin_interfaces/msg/Time", sec=now // 10**9, nanosec=now % 10**9),
+        stamp=time_msg(time.time_ns()),
         id=report["id"],
         outcome=report["outcome"],
         time_s=float(report.get("time_s", nan)),

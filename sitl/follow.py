@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from bridge.ros2 import topics
-from bridge.ros2.types import build
+from bridge.ros2.types import build, time_msg
 from bridge.scenario import Scenario
 from sitl.perception_pub import PerceptionPublisher, Pose
 from sitl.sensor import RaySensor
@@ -71,10 +71,9 @@ class FollowStatus:
 
     def to_message(self) -> Any:
         """The swerve_msgs/FollowStatus of this status."""
-        ns = round(self.stamp * 1e9)
         return build(
             topics.FOLLOW.type,
-            stamp=build("builtin_interfaces/msg/Time", sec=ns // 10**9, nanosec=ns % 10**9),
+            stamp=time_msg(round(self.stamp * 1e9)),
             behind_s=self.behind_s,
             latency_s=self.latency_s,
             poses=self.poses,

@@ -370,8 +370,7 @@ class SitlNode:
         cut = api.index(ODOMETRY) + 1 if ODOMETRY in api else len(api)
         if listeners and api[:cut]:
             self._to_api_listeners(ap.build(api[:cut]))
-        # A link nobody ever sent a valid packet to has no MAVLink client waiting on it.
-        first = [0] if api and self.links[0].stats.received else []
+        first = [0] if api and self._awaited(0) else []
         for i in first:
             self._send_names(i, api)
 
@@ -390,10 +389,15 @@ class SitlNode:
         if any(m.get_type() == "HEARTBEAT" for m in msgs):
             self._heartbeat_wall[i] = time.monotonic()
 
+    def _awaited(self, i: int) -> bool:
+        """Whether a lockstep client waits for link `i`'s datagrams: the API link's, once a
+        MAVLink client has sent it a valid packet (a link nobody talks to has none)."""
+        return i == 0 and self.links[0].stats.received > 0
+
     def _send_link(self, i: int, msgs: list[Any]) -> None:
         """One datagram's worth of messages for link `i`: now, or held until the period's
         hand-off (same datagrams, same order) while a lockstep period is flown."""
-        if self._holding and not (i == 0 and self.links[0].stats.received):
+        if self._holding and not self._awaited(i):
             self._held[i].append(msgs)
             return
         if self._held[i]:

@@ -31,7 +31,7 @@ import numpy as np
 from bridge.errors import SwerveError
 from bridge.ros2 import topics
 from bridge.ros2.rmw import RosNode
-from bridge.ros2.services import ServiceClient, ServiceServer
+from bridge.ros2.services import ServiceClient, ServiceServer, request_type, response_type
 from bridge.ros2.swerve import ScanPublisher, SwervePublisher, vehicle_graph
 from bridge.ros2.topics import Graph
 from bridge.ros2.types import build
@@ -45,8 +45,8 @@ from sitl.world import World
 NODE_NAME = "swerve_perception"
 CLIENT_NODE_NAME = "swerve_reset_client"
 RESET_SOURCE = topics.RESET.name  # how reset errors name their source
-RESET_RESPONSE = f"{topics.RESET.type}_Response"
-RESET_REQUEST = f"{topics.RESET.type}_Request"
+RESET_RESPONSE = response_type(topics.RESET)
+RESET_REQUEST = request_type(topics.RESET)
 REMIND_PERIOD = 0.1  # wall s without a new frame before the last one is sent again
 RESET_WAIT_S = 5.0  # wall s a reset query waits for the loop thread to take it
 

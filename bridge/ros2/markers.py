@@ -14,7 +14,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from bridge.ros2.types import build, encode
+from bridge.ros2.types import build, encode, time_msg
 
 DELETEALL = 3
 MARKERS = "visualization_msgs/msg/MarkerArray"
@@ -33,8 +33,7 @@ GOAL: Rgba = (1.0, 0.85, 0.0, 1.0)
 
 
 def _header(ns: int) -> Any:
-    stamp = build("builtin_interfaces/msg/Time", sec=ns // 10**9, nanosec=ns % 10**9)
-    return build("std_msgs/msg/Header", stamp=stamp, frame_id=MAP_FRAME)
+    return build("std_msgs/msg/Header", stamp=time_msg(ns), frame_id=MAP_FRAME)
 
 
 def _pose(x: float, y: float, z: float, yaw: float = 0.0) -> Any:

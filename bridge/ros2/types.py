@@ -247,6 +247,11 @@ def _defaults(name: str) -> tuple[Any, dict[str, Any], dict[str, Any]]:
     return cls, values, dtypes
 
 
+def time_msg(ns: int) -> Any:
+    """A builtin_interfaces/Time of `ns` nanoseconds (a header's or a status's stamp)."""
+    return build("builtin_interfaces/msg/Time", sec=ns // 10**9, nanosec=ns % 10**9)
+
+
 def build(name: str, **fields: Any) -> Any:
     """A message of type `name` with the given fields, every other field zero (as a ROS 2
     message's default constructor leaves it). Fixed-size float arrays may be given as any
