@@ -8,6 +8,8 @@ import pytest
 
 from autonomy.link.perception import PerceptionFeed
 from bridge.errors import SwerveError
+from bridge.ros2 import topics
+from bridge.ros2.services import server_alive
 from bridge.scenario import default_scenario
 from bridge.zenoh import Latest, SessionConfig, open_session
 from sitl.perception_pub import PerceptionPublisher, Pose, parse_reset_request, request_reset
@@ -79,7 +81,9 @@ def test_reset_service_resets_to_the_given_scenario(sessions) -> None:
         seen.append(scenario)
 
     publisher.serve_reset(reset)
-    time.sleep(0.2)
+    deadline = time.monotonic() + 10  # the service's declarations reach the spoke first
+    while not server_alive(spoke, publisher.node.graph, topics.RESET):
+        assert time.monotonic() < deadline, "no SS token of the reset service"
     wanted = default_scenario()
     from dataclasses import replace
 

@@ -15,7 +15,7 @@ from autonomy.mission_client import request_mission
 from bridge.errors import SwerveError
 from bridge.ros2 import topics
 from bridge.ros2.rmw import RosNode
-from bridge.ros2.services import ServiceServer
+from bridge.ros2.services import ServiceServer, server_alive
 from bridge.ros2.swerve import vehicle_graph
 from bridge.ros2.types import build
 from bridge.scenario import default_scenario
@@ -76,7 +76,9 @@ def test_a_mission_fails_fast_when_the_process_flying_it_exits() -> None:
         lambda r: build(MISSION_RESPONSE, accepted=True, id=r.id, message="accepted"),
     )
     try:
-        time.sleep(0.3)
+        deadline = time.monotonic() + 10  # the server's declarations reach the client first
+        while not server_alive(client, node.graph, topics.MISSION):
+            assert time.monotonic() < deadline, "no SS token of the mission service"
         mission = Mission(scenario=default_scenario(), planner="local_primitives", gaze="owl")
         dead_at = time.monotonic() + 1.0
         start = time.monotonic()

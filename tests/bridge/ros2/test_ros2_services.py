@@ -95,6 +95,11 @@ def pair():
         return build(RESPONSE, success=True, message=f"got {len(request.scenario)}")
 
     server = ServiceServer(server_node, topics.RESET, handler)
+    # Raw queries find no route until the server's declarations reached the spoke: its `SS`
+    # token follows its queryable, so once the token shows, the queryable is known too.
+    deadline = time.monotonic() + 10
+    while not server_alive(spoke, graph, topics.RESET):
+        assert time.monotonic() < deadline, "no SS token"
     yield spoke, graph, server, ServiceClient(client_node, topics.RESET), calls
     server.close()
     server_node.close()
@@ -108,10 +113,7 @@ def _raw(session, key: str, payload: bytes, attachment: bytes | None) -> list:
 
 
 def test_a_call_gets_the_reply_to_its_own_request(pair) -> None:
-    spoke, graph, server, client, calls = pair
-    deadline = time.monotonic() + 10
-    while not server_alive(spoke, graph, topics.RESET):
-        assert time.monotonic() < deadline, "no SS token"
+    spoke, _graph, server, client, calls = pair
     response = client.call(build(REQUEST, scenario="{}"), 10.0)
     assert response.success and response.message == "got 2"
     # The reply's attachment: the request's sequence number and client GID, a fresh stamp.
