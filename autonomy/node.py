@@ -46,6 +46,8 @@ from bridge.errors import SwerveError
 MAV_RESULT_ACCEPTED, MAV_RESULT_TEMPORARILY_REJECTED = 0, 1
 TIME_EPS = 1e-7  # s: autopilot times are whole microseconds
 HELD_FRAME_WAIT = 2.0  # wall s to wait for a frame while the autopilot holds its clock
+SETTLE_QUIET = 0.2  # wall s without newer telemetry: the autopilot's clock holds still
+SETTLE_MAX = 2.0  # wall s at most before the first tick
 # Our link carries only what the node reads (Hz by MAVLink message id; 0 = off), the way
 # companion computers trim PX4's onboard streams: less to encode, send and parse per step.
 LEAN_STREAMS: dict[int, float] = {
@@ -220,6 +222,30 @@ class FlightNode:
         )
 
     # -- the tick loop ----------------------------------------------------------------------
+    def _settle(self) -> None:
+        """Before the first tick, wait until the telemetry is a period past what connect saw,
+        or until the autopilot's clock holds still: the first tick is then the newest instant.
+
+        A lockstepped SITL that the link answered while connecting flies one period and sends
+        its samples of that period at once (the 30 Hz odometry three times); a first tick
+        taken from inside that burst would stamp the first setpoint with an instant the SITL
+        has already passed, and it would run free until a token caught up, differently in
+        every run. A vehicle in real time passes the first condition within a period."""
+        first = self.link.state()
+        if first is None:
+            return
+        newest, changed = first.time, time.monotonic()
+        deadline = changed + SETTLE_MAX
+        while not self._stop:
+            self.link.poll(SETTLE_QUIET / 4)
+            state, now = self.link.state(), time.monotonic()
+            if state.time >= first.time + self.config.period - TIME_EPS or now > deadline:
+                return
+            if state.time != newest:
+                newest, changed = state.time, now
+            elif now - changed >= SETTLE_QUIET:
+                return
+
     def _wait_tick(self) -> _Tick | None:
         """Block until the next control tick (or None when asked to stop).
 
@@ -354,6 +380,7 @@ class FlightNode:
             self._phase = "engage"
         else:
             self._phase = "arm"
+        self._settle()
         self._streaming = True
         outcome, reason = "", ""
         while True:
