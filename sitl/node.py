@@ -7,7 +7,10 @@ Deadlines accumulate (never ``now - last >= period``). Incoming datagrams are re
 bounded batches so that a flood cannot starve the heartbeat.
 
 Step listeners (`add_step_listener`) are called after every world step with a `StepInfo`
-(simulation time, vehicle state, obstacles, new collisions, the newest scan); `call_soon`
+(simulation time, vehicle state, obstacles, new collisions, the newest scan); one that
+returns a function has made something to send (a perception frame): the node calls it at
+once, except at the end of a lockstep period, where the listeners' own work (the sensor
+model) is done first and what they made goes out after the period's telemetry; `call_soon`
 runs a function on the loop thread between steps (e.g. a reset requested from a Zenoh
 callback).
 
@@ -52,7 +55,7 @@ LOCKSTEP_TELEMETRY = ("LOCAL_POSITION_NED", "ATTITUDE", "ODOMETRY")
 ODOMETRY = "ODOMETRY"
 MIN_HEARTBEAT_WALL = 1.0  # wall s: the slowest heartbeat, whatever the simulation speed
 LOCKSTEP_REMIND = 0.1  # wall s between repeats of the current time while waiting for a token
-StepListener = Callable[[StepInfo], None]
+StepListener = Callable[[StepInfo], Callable[[], None] | None]
 ApiListener = Callable[[list[Any]], None]
 
 
@@ -304,24 +307,25 @@ class SitlNode:
             for info in infos:
                 self._on_collisions(info)
             if last and force:
-                # The end of a lockstep period: what the autonomy waits for goes out first,
-                # the telemetry it plans from, then the perception frame (the autonomy takes
-                # the telemetry in while the frame is encoded); everything nobody waits on
+                # The end of a lockstep period: the listeners make the perception frame (the
+                # sensor model: simulation work), then what the autonomy waits for goes out,
+                # first the telemetry it plans from, then the frame (the autonomy takes the
+                # telemetry in while the frame is encoded); everything nobody waits on
                 # (streams of links no client talks MAVLink on, the GCS link) only after the
                 # hand-off, while the autonomy plans.
+                sends = [send for info in infos for send in self._to_step_listeners(info)]
                 rest = self._send_awaited(force)
-                for info in infos:
-                    self._to_step_listeners(info)
+                self._run_sends(sends)
                 rest()
             else:
                 for info in infos:
-                    self._to_step_listeners(info)
+                    self._run_sends(self._to_step_listeners(info))
                 self._send_due(force if last else ())
             self._send_broadcast()
 
     def _on_world_step(self, info: StepInfo) -> None:
         self._on_collisions(info)
-        self._to_step_listeners(info)
+        self._run_sends(self._to_step_listeners(info))
 
     def _on_collisions(self, info: StepInfo) -> None:
         for c in info.collisions:
@@ -335,16 +339,30 @@ class SitlNode:
             if self.sim.scenario.run.on_collision == "crash" and self.autopilot.commander.armed:
                 self.autopilot.commander.crash("Vehicle crashed")
 
-    def _to_step_listeners(self, info: StepInfo) -> None:
+    def _to_step_listeners(self, info: StepInfo) -> list[Callable[[], None]]:
+        """Each listener's work on `info`; the sends they return, for `_run_sends`."""
+        sends = []
         for listener in self._listeners:
             try:
-                listener(info)
+                send = listener(info)
             except Exception as exc:  # a failing publisher must not take the autopilot down
-                self.stats.listener_errors += 1
-                if self.stats.listener_errors <= 10:
-                    print(
-                        f"swerve sitl: step listener failed: {exc!r}", file=sys.stderr, flush=True
-                    )
+                self._listener_failed(exc)
+                continue
+            if send is not None:
+                sends.append(send)
+        return sends
+
+    def _run_sends(self, sends: list[Callable[[], None]]) -> None:
+        for send in sends:
+            try:
+                send()
+            except Exception as exc:
+                self._listener_failed(exc)
+
+    def _listener_failed(self, exc: Exception) -> None:
+        self.stats.listener_errors += 1
+        if self.stats.listener_errors <= 10:
+            print(f"swerve sitl: step listener failed: {exc!r}", file=sys.stderr, flush=True)
 
     def _handle_injected(self, msg: Any) -> None:
         try:

@@ -1,6 +1,7 @@
 """Simulated perception and ground truth on Zenoh, from the SITL's step listeners.
 
-After every world step the SITL hands its `StepInfo` to `PerceptionPublisher.on_step_info`;
+After every world step the SITL hands its `StepInfo` to `PerceptionPublisher.frame_of` and
+publishes what it returns (at the end of a lockstep period, after the period's telemetry);
 each sensor instant becomes one frame, stamped with simulation time (the same clock as the
 autopilot's `time_boot_ms`, which is what lets `swerve fly` pair frames with telemetry and
 answer lockstep steps):
@@ -24,6 +25,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -220,6 +222,14 @@ class PerceptionPublisher:
 
     def on_step_info(self, info: Any, world: World, sensor: RaySensor) -> Frame | None:
         """SITL step listener (`sitl.simulation.StepInfo`): publish when a scan was taken."""
+        frame = self.frame_of(info, world, sensor)
+        if frame is not None:
+            self.publish(frame)
+        return frame
+
+    def frame_of(self, info: Any, world: World, sensor: RaySensor) -> Frame | None:
+        """The frame of a step that took a scan (detections drawn, truth read), unpublished;
+        the contacts of every step are noted."""
         for c in info.collisions:
             self._pending.append(CollisionEvent(c.time, c.kind, c.obstacle, c.position))
         self.contacts.count += len(info.collisions)
@@ -240,9 +250,7 @@ class PerceptionPublisher:
             self.contacts.count,
         )
         self._pending = []
-        frame = Frame(info.scan, Detections(info.time, detections.items), truth)
-        self.publish(frame)
-        return frame
+        return Frame(info.scan, Detections(info.time, detections.items), truth)
 
     def on_pose(self, pose: Pose, world: World, sensor: RaySensor) -> Frame | None:
         """`--follow`: a frame from our own world around an external pose, at the sensor rate."""
@@ -344,7 +352,12 @@ def attach_to_node(
 
     sim = node.sim
     publisher = PerceptionPublisher(session, vehicle, sim.scenario, graph)
-    node.add_step_listener(lambda info: publisher.on_step_info(info, sim.world, sim.sensor))
+
+    def on_step(info: Any) -> Callable[[], None] | None:
+        frame = publisher.frame_of(info, sim.world, sim.sensor)
+        return None if frame is None else partial(publisher.publish, frame)
+
+    node.add_step_listener(on_step)
 
     def reset(scenario: Scenario) -> None:
         world = build_world(scenario)  # here, on the query's thread: the vehicle flies on

@@ -178,13 +178,14 @@ def test_lockstep_period_hands_off_what_is_awaited_first_and_holds_the_rest() ->
         events.append(("ros2", 0, [m.get_type() for m in msgs], node.sim.time_us // 1000))
 
     node.add_api_listener(on_api)
-    node.add_step_listener(
-        lambda info: (
-            events.append(("frame", -1, [], round(info.time * 1000)))
-            if info.scan is not None
-            else None
-        )
-    )
+
+    def on_step(info):  # as the perception publisher: the frame made now, sent when returned
+        if info.scan is None:
+            return None
+        events.append(("made", -1, [], round(info.time * 1000)))
+        return lambda: events.append(("frame", -1, [], round(info.time * 1000)))
+
+    node.add_step_listener(on_step)
     period = node.clock.period_us
     client = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     client.bind(("127.0.0.1", node.links[0].remote[1]))
@@ -199,8 +200,10 @@ def test_lockstep_period_hands_off_what_is_awaited_first_and_holds_the_rest() ->
             fly_period()
         got = fly_period()  # no MAVLink client yet: every datagram after the frame
         frame = next(k for k, e in enumerate(got) if e[0] == "frame")
+        made = next(k for k, e in enumerate(got) if e[0] == "made")
         odometry = [k for k, e in enumerate(got) if e[0] == "ros2" and ODOMETRY in e[2]]
-        assert odometry and odometry[-1] < frame  # the period's odometry before its frame
+        # the frame is made before the period's odometry goes out, and sent after it
+        assert odometry and made < odometry[-1] < frame
         datagrams = [k for k, e in enumerate(got) if e[0] == "datagram"]
         assert datagrams and min(datagrams) > frame
         for i in range(len(node.links)):
