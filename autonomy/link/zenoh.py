@@ -184,9 +184,21 @@ class ZenohLink(VehicleLink):
             flags = (False, True, False)
         stamp_us = setpoint.stamp_ms * 1000
         last = self._mode_sent
-        if last is None or last[0] != flags or not 0 <= stamp_us - last[1] < MODE_PERIOD_US:
+        # A change of what is controlled goes out before the setpoint it applies to; the
+        # stream's keep-alive goes after it (in lockstep the setpoint is the autopilot's
+        # token: it steps on it at once, and the refresh changes nothing in the step).
+        changed = last is None or last[0] != flags
+        refresh = changed or not 0 <= stamp_us - last[1] < MODE_PERIOD_US
+        if changed:
             self._mode.put_cdr(fastcdr.pack_mode(stamp_us, *flags))
+        self._put_setpoint(setpoint, stamp_us, p, v, a)
+        if refresh:
+            if not changed:
+                self._mode.put_cdr(fastcdr.pack_mode(stamp_us, *flags))
             self._mode_sent = (flags, stamp_us)
+        self.counters.setpoints_sent += 1
+
+    def _put_setpoint(self, setpoint: Setpoint, stamp_us: int, p: Any, v: Any, a: Any) -> None:
         payload = fastcdr.pack_setpoint(stamp_us, p, v, a, setpoint.yaw, setpoint.yaw_rate)
         if payload is not None:  # the message's bytes, packed straight from the floats
             self._setpoints.put_cdr(payload)
@@ -205,7 +217,6 @@ class ZenohLink(VehicleLink):
                     setpoint.yaw_rate,
                 )
             )
-        self.counters.setpoints_sent += 1
 
     def command(self, command: int, params: tuple[float, ...], timeout: float = 3.0) -> int:
         padded = tuple(float(p) for p in params) + (math.nan,) * (7 - len(params))
