@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import signal
@@ -27,7 +28,7 @@ import zenoh
 
 from benchmarks.timing import spin, summary_ms, summary_us
 
-INSTANCE, ZENOH, GCS_PORT = 29, "tcp/127.0.0.1:17531", 14729
+INSTANCE, ZENOH, GCS_PORT = 37, "tcp/127.0.0.1:17531", 14729
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "maps" / "hard.yaml"  # 20 obstacles at 4 m/s, seed 7
 
@@ -62,7 +63,17 @@ class _Timed:
         self.tick_ready: dict[int, int] = {}  # ns by the tick's stamp (ms), in flight
         self._sent = None
         self._last_tick = None
+        self._digest = hashlib.sha256()  # every setpoint the node sent: flights compare by it
+        self.setpoints = 0
         brain_update, send, wait_tick = node.brain.update, node.link.send_setpoint, node._wait_tick
+        node_send = node._send
+
+        def digest_send(sp):  # the node's own (a link's connect answers a held clock too)
+            self._digest.update(repr(sp).encode())
+            self.setpoints += 1
+            node_send(sp)
+
+        node._send = digest_send
 
         def update(state, perception):
             t0 = time.perf_counter()
@@ -96,6 +107,10 @@ class _Timed:
             timed_wait,
         )
 
+    @property
+    def digest(self) -> str:
+        return self._digest.hexdigest()
+
 
 def _fly(
     scenario_path: Path,
@@ -103,9 +118,12 @@ def _fly(
     goal=None,
     trace: Path | None = None,
     connect: str = "mavlink",
+    yaw_param: bool = True,
 ):
     """Fly one flight with the node in-process; (result, timings, wall seconds).
-    `connect="zenoh"`: through PX4's ROS 2 topics on Zenoh instead of MAVLink."""
+    `connect="zenoh"`: through PX4's ROS 2 topics on Zenoh instead of MAVLink. `yaw_param`:
+    set the SITL's MPC_YAWRAUTO_MAX to the scenario's yaw rate (the node reads it over
+    MAVLink; over Zenoh, which reads no parameters, it assumes PX4's default)."""
     from autonomy.link.base import Limits
     from autonomy.link.guard import Fence
     from autonomy.link.mavlink import MavlinkLink
@@ -137,8 +155,9 @@ def _fly(
                       feed=feed, log=lambda _m: None)  # fmt: skip
     timed = _Timed(node)
     extra = ("--lockstep", "--lockstep-timeout", "10") if lockstep else ()
-    yaw_rate = f"MPC_YAWRAUTO_MAX={math.degrees(v.max_yaw_rate)}"
-    sitl = _sitl(scenario_path, *extra, "--param", yaw_rate, trace=trace)
+    if yaw_param:
+        extra += ("--param", f"MPC_YAWRAUTO_MAX={math.degrees(v.max_yaw_rate)}")
+    sitl = _sitl(scenario_path, *extra, trace=trace)
     try:
         t0 = time.perf_counter()
         result = node.run()
@@ -221,39 +240,43 @@ def bench_lockstep_flight(scenario_path: Path, model: str = "px4") -> float:
 def bench_links(scenario_path: Path, repeat: int = 1) -> None:
     """The same lockstepped flight over MAVLink and over PX4's ROS 2 topics on Zenoh (CDR):
     the traced transport per step of each, the Zenoh link's beside MAVLink's in this run.
-    `repeat`: that many pairs, flown alternately (a shared machine's load drifts within
-    minutes), and the median of the pairs' ratios."""
+    Both fly PX4's default yaw-rate limit (parameters are not read over Zenoh), so they are
+    the same flight, which is checked. `repeat`: that many pairs, flown alternately (a shared
+    machine's speed drifts within seconds), and the median and quartiles of their ratios."""
     ratios = []
     for _ in range(repeat):
         rows = {}
         for connect in ("mavlink", "zenoh"):
             trace = Path(tempfile.mkdtemp()) / f"{connect}-trace.json"
-            result, timed, _ = _fly(scenario_path, lockstep=True, trace=trace, connect=connect)
+            result, timed, _ = _fly(
+                scenario_path, lockstep=True, trace=trace, connect=connect, yaw_param=False
+            )
             gap = np.asarray(timed.tick_gap)
             _, work, transport = _transport(timed.token_sent, timed.tick_ready, trace)
-            rows[connect] = (result, gap, transport)
+            rows[connect] = (timed, gap, transport)
             speed, load = len(gap) * 0.1 / gap.sum(), os.getloadavg()[0]
             print(f"lockstep flight over {connect}: {result.outcome}, {speed:.1f}x real time, "
                   f"load {load:.1f}")  # fmt: skip
             print(f"  wall per 0.1 s control step   {summary_ms(gap)}")
             print(f"  SITL stepping work, traced    {summary_ms(work)}")
             print(f"  transport per step, traced    {summary_ms(transport)}  (n={len(transport)})")
+        same = rows["zenoh"][0].digest == rows["mavlink"][0].digest
         step = np.median(rows["zenoh"][1]) / np.median(rows["mavlink"][1])
         ratio = np.median(rows["zenoh"][2]) / np.median(rows["mavlink"][2])
         ratios.append((step, ratio))
-        print(f"  over Zenoh / over MAVLink, medians in this run: step {step:.2f}, traced "
-              f"transport {ratio:.2f} (over Zenoh the token is stamped where the SITL "
-              f"handles it: on the Zenoh thread while the loop waits, else on the loop "
-              f"thread)")  # fmt: skip
+        print(f"  the same flight over both links: {'yes' if same else 'NO'} "
+              f"({rows['mavlink'][0].setpoints} setpoints); over Zenoh / over MAVLink, "
+              f"medians in this run: step {step:.2f}, traced transport {ratio:.2f}")  # fmt: skip
     lean, full = (np.median(_sitl_work_per_step(scenario_path, lean=x)) for x in (True, False))
     print(f"  SITL period in process: API streams as `swerve fly` sets them over MAVLink "
           f"{lean * 1e3:.3f} ms, at PX4's full API rates (a Zenoh-only client) "
           f"{full * 1e3:.3f} ms = {full / lean:.2f} x")  # fmt: skip
     if repeat > 1:
-        steps, transports = zip(*ratios, strict=True)
+        steps, transports = (np.asarray(x) for x in zip(*ratios, strict=True))
+        q1, q3 = np.percentile(transports, [25, 75])
         print(f"over {repeat} pairs, median Zenoh / MAVLink: step {np.median(steps):.2f}, "
-              f"traced transport {np.median(transports):.2f} "
-              f"(range {min(transports):.2f}-{max(transports):.2f})")  # fmt: skip
+              f"traced transport {np.median(transports):.2f} (quartiles {q1:.2f}-{q3:.2f}, "
+              f"range {transports.min():.2f}-{transports.max():.2f})")  # fmt: skip
 
 
 def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0, lean: bool = True) -> np.ndarray:
