@@ -30,7 +30,9 @@ def test_feeds_closed_after_their_flight_leak_no_descriptor() -> None:
     before = _open_fds()
     for _ in range(600):  # two descriptors each: 1,200 would pass select()'s limit of 1,024
         PerceptionFeed().close()
-    assert _open_fds() == before
+    # A leak is two per feed; the slack is for the threads of an earlier test's Zenoh
+    # session, which may still be opening or closing their own descriptors meanwhile.
+    assert _open_fds() - before < 20
 
 
 def test_a_late_wake_up_after_close_writes_nowhere(tmp_path: Path) -> None:
