@@ -378,23 +378,26 @@ class SitlNode:
         self._send_awaited(force)()
 
     def _send_awaited(self, force: tuple[str, ...]) -> Callable[[], None]:
-        """`_send_due(force)` in two parts: now, what a lockstep client waits for (the API
-        listeners' messages up to the instant's odometry, and the API link's datagram if a
-        client talks MAVLink on it); the returned function sends the rest. Every link gets
-        the same messages in the same order as from `_send_due`."""
+        """`_send_due(force)` in two parts: now, what a lockstep client waits for (the
+        instant's odometry to the API listeners, and the API link's datagram if a client
+        talks MAVLink on it); the returned function sends the rest. Every link gets the same
+        messages in the same order as from `_send_due`; the API listeners get the odometry
+        first (each message is a topic of its own there)."""
         ap = self.autopilot
         names = [ap.due_names(i, force if i == 0 else ()) for i in range(len(self.links))]
         api, listeners = names[0], bool(self._api_listeners)
-        cut = api.index(ODOMETRY) + 1 if ODOMETRY in api else len(api)
-        if listeners and api[:cut]:
-            self._to_api_listeners(ap.build(api[:cut]))
+        now, later = (
+            ([ODOMETRY], [n for n in api if n != ODOMETRY]) if ODOMETRY in api else (api, [])
+        )
+        if listeners and now:
+            self._to_api_listeners(ap.build(now))
         first = [0] if api and self._awaited(0) else []
         for i in first:
             self._send_names(i, api)
 
         def rest() -> None:
-            if listeners and api[cut:]:
-                self._to_api_listeners(ap.build(api[cut:]))
+            if listeners and later:
+                self._to_api_listeners(ap.build(later))
             for i, link_names in enumerate(names):
                 if link_names and i not in first:
                     self._send_names(i, link_names)
