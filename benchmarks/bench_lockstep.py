@@ -240,9 +240,13 @@ def bench_lockstep_flight(scenario_path: Path, model: str = "px4") -> float:
 def bench_links(scenario_path: Path, repeat: int = 1) -> None:
     """The same lockstepped flight over MAVLink and over PX4's ROS 2 topics on Zenoh (CDR):
     the traced transport per step of each, the Zenoh link's beside MAVLink's in this run.
+
     Both fly PX4's default yaw-rate limit (parameters are not read over Zenoh), so they are
-    the same flight, which is checked. `repeat`: that many pairs, flown alternately (a shared
-    machine's speed drifts within seconds), and the median and quartiles of their ratios."""
+    the same flight, which is checked; the planner then does the same work on the same steps
+    in both, and the ratio of its times says how much faster the machine ran during one
+    flight than during the other (this one's speed drifts within seconds, 2x between
+    consecutive flights): the transport ratio divided by it is the speed-corrected ratio.
+    `repeat`: that many pairs, flown alternately, and the median and quartiles of theirs."""
     ratios = []
     for _ in range(repeat):
         rows = {}
@@ -253,30 +257,37 @@ def bench_links(scenario_path: Path, repeat: int = 1) -> None:
             )
             gap = np.asarray(timed.tick_gap)
             _, work, transport = _transport(timed.token_sent, timed.tick_ready, trace)
-            rows[connect] = (timed, gap, transport)
+            rows[connect] = (timed, gap, transport, np.asarray(timed.plan))
             speed, load = len(gap) * 0.1 / gap.sum(), os.getloadavg()[0]
             print(f"lockstep flight over {connect}: {result.outcome}, {speed:.1f}x real time, "
                   f"load {load:.1f}")  # fmt: skip
             print(f"  wall per 0.1 s control step   {summary_ms(gap)}")
+            print(f"  planner (stack.update)        {summary_ms(np.asarray(timed.plan))}")
             print(f"  SITL stepping work, traced    {summary_ms(work)}")
             print(f"  transport per step, traced    {summary_ms(transport)}  (n={len(transport)})")
-        same = rows["zenoh"][0].digest == rows["mavlink"][0].digest
-        step = np.median(rows["zenoh"][1]) / np.median(rows["mavlink"][1])
-        ratio = np.median(rows["zenoh"][2]) / np.median(rows["mavlink"][2])
-        ratios.append((step, ratio))
-        print(f"  the same flight over both links: {'yes' if same else 'NO'} "
-              f"({rows['mavlink'][0].setpoints} setpoints); over Zenoh / over MAVLink, "
-              f"medians in this run: step {step:.2f}, traced transport {ratio:.2f}")  # fmt: skip
+        (tm, gm, xm, pm), (tz, gz, xz, pz) = (rows[c] for c in ("mavlink", "zenoh"))
+        same = tz.digest == tm.digest
+        step, ratio = np.median(gz) / np.median(gm), np.median(xz) / np.median(xm)
+        machine = np.median(pz) / np.median(pm)
+        ratios.append((step, ratio, ratio / machine))
+        print(f"  the same flight over both links: {'yes' if same else 'NO'} ({tm.setpoints} "
+              f"setpoints); over Zenoh / over MAVLink in this run: step {step:.2f}, traced "
+              f"transport {ratio:.2f}, planner {machine:.2f} -> speed-corrected transport "
+              f"{ratio / machine:.2f}")  # fmt: skip
     lean, full = (np.median(_sitl_work_per_step(scenario_path, lean=x)) for x in (True, False))
     print(f"  SITL period in process: API streams as `swerve fly` sets them over MAVLink "
           f"{lean * 1e3:.3f} ms, at PX4's full API rates (a Zenoh-only client) "
           f"{full * 1e3:.3f} ms = {full / lean:.2f} x")  # fmt: skip
     if repeat > 1:
-        steps, transports = (np.asarray(x) for x in zip(*ratios, strict=True))
-        q1, q3 = np.percentile(transports, [25, 75])
-        print(f"over {repeat} pairs, median Zenoh / MAVLink: step {np.median(steps):.2f}, "
-              f"traced transport {np.median(transports):.2f} (quartiles {q1:.2f}-{q3:.2f}, "
-              f"range {transports.min():.2f}-{transports.max():.2f})")  # fmt: skip
+        steps, transports, corrected = (np.asarray(x) for x in zip(*ratios, strict=True))
+        print(f"over {repeat} pairs, Zenoh / MAVLink: step {_spread(steps)}; traced transport "
+              f"{_spread(transports)}; speed-corrected transport {_spread(corrected)}")  # fmt: skip
+
+
+def _spread(x: np.ndarray) -> str:
+    q1, q3 = np.percentile(x, [25, 75])
+    spread = f"quartiles {q1:.2f}-{q3:.2f}, range {x.min():.2f}-{x.max():.2f}"
+    return f"median {np.median(x):.2f} ({spread})"
 
 
 def _sitl_work_per_step(scenario_path: Path, idle: float = 0.0, lean: bool = True) -> np.ndarray:
