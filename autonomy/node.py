@@ -230,14 +230,16 @@ class FlightNode:
         its samples of that period at once (the 30 Hz odometry three times); a first tick
         taken from inside that burst would stamp the first setpoint with an instant the SITL
         has already passed, and it would run free until a token caught up, differently in
-        every run. A vehicle in real time passes the first condition within a period."""
+        every run. A vehicle in real time passes the first condition within a period; a
+        clock that has held since before (the link saw it, e.g. while parameters were read)
+        costs no wait."""
         first = self.link.state()
         if first is None:
             return
-        newest, changed = first.time, time.monotonic()
-        deadline = changed + SETTLE_MAX
+        age = self.link.telemetry_age()
+        newest, changed = first.time, time.monotonic() - (age or 0.0)
+        deadline = time.monotonic() + SETTLE_MAX
         while not self._stop:
-            self.link.poll(SETTLE_QUIET / 4)
             state, now = self.link.state(), time.monotonic()
             if state.time >= first.time + self.config.period - TIME_EPS or now > deadline:
                 return
@@ -245,6 +247,7 @@ class FlightNode:
                 newest, changed = state.time, now
             elif now - changed >= SETTLE_QUIET:
                 return
+            self.link.poll(SETTLE_QUIET / 4)
 
     def _wait_tick(self) -> _Tick | None:
         """Block until the next control tick (or None when asked to stop).

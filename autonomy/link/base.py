@@ -184,6 +184,11 @@ class VehicleLink(ABC):
         wake-ups for samples it would not act on, never a condition it relies on."""
         return None
 
+    def telemetry_age(self) -> float | None:
+        """Wall seconds since the newest instant's telemetry came in (None: unknown): how long
+        the autopilot's clock has stood still, as far as this link has seen."""
+        return None
+
     def request_streams(self, rates: dict[int, float]) -> None:
         """Ask for these message rates (Hz, 0 = off) on our link, where the transport can."""
         return None

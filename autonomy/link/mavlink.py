@@ -67,6 +67,7 @@ class MavlinkLink(VehicleLink):
         self._hook: Callable[[bytes, bool], None] | None = None
         self._target = (1, 1)
         self._state: VehicleState | None = None
+        self._newest_wall = 0.0  # monotonic s when the newest state's instant came in
         self._yaw = (0.0, 0.0)
         self._odometry_seen = False
         self._heartbeat_msg = None
@@ -222,6 +223,7 @@ class MavlinkLink(VehicleLink):
         velocity = (msg.vx, msg.vy, msg.vz)
         if msg.child_frame_id != MAV_FRAME_LOCAL_NED:  # body FRD, as PX4 sends it
             velocity = body_to_ned((w, x, y, z), velocity)
+        self._note_time(msg.time_usec / 1e6)
         self._state = VehicleState(
             time=msg.time_usec / 1e6,
             position=(msg.x, msg.y, msg.z),
@@ -234,6 +236,7 @@ class MavlinkLink(VehicleLink):
         if self._odometry_seen:
             return
         self.counters.telemetry_received += 1
+        self._note_time(msg.time_boot_ms / 1000.0)
         self._state = VehicleState(
             time=msg.time_boot_ms / 1000.0,
             position=(msg.x, msg.y, msg.z),
@@ -241,6 +244,13 @@ class MavlinkLink(VehicleLink):
             yaw=self._yaw[0],
             yaw_rate=self._yaw[1],
         )
+
+    def _note_time(self, t: float) -> None:
+        if self._state is None or t != self._state.time:
+            self._newest_wall = time.monotonic()
+
+    def telemetry_age(self) -> float | None:
+        return None if self._state is None else time.monotonic() - self._newest_wall
 
     def _on_attitude(self, msg) -> None:
         self._yaw = (msg.yaw, msg.yawspeed)

@@ -69,6 +69,7 @@ class ZenohLink(VehicleLink):
         self.counters = LinkCounters()
         self._lock = threading.Lock()
         self._state: VehicleState | None = None
+        self._newest_wall = 0.0  # monotonic s when the newest state's instant came in
         self._status_msg: Any = None
         self._seen = 0
         self._taken = 0
@@ -104,6 +105,8 @@ class ZenohLink(VehicleLink):
             yaw_rate=0.0 if math.isnan(rate) else rate,
         )
         with self._lock:
+            if self._state is None or state.time != self._state.time:
+                self._newest_wall = time.monotonic()
             self._state = state
             self._seen += 1
         ready = self._ready
@@ -158,6 +161,9 @@ class ZenohLink(VehicleLink):
 
     def state(self) -> VehicleState | None:
         return self._state
+
+    def telemetry_age(self) -> float | None:
+        return None if self._state is None else time.monotonic() - self._newest_wall
 
     def status(self) -> VehicleStatus:
         s = self._status_msg

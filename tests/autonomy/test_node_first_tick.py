@@ -89,3 +89,19 @@ def test_a_running_clock_settles_within_a_period() -> None:
     node._settle()
     assert link.state().time >= 0.1 - 1e-9  # one period past what connect saw
     assert time.monotonic() - t0 < SETTLE_QUIET + 0.5
+
+
+class HeldLink(ScriptedLink):
+    """A clock that has stood still for a second already (parameters were read meanwhile)."""
+
+    def telemetry_age(self) -> float | None:
+        return 1.0
+
+
+def test_a_clock_the_link_saw_hold_costs_no_wait() -> None:
+    link = HeldLink([0.100], spacing=0.03)
+    node = _node(link)
+    t0 = time.monotonic()
+    node._settle()
+    assert time.monotonic() - t0 < SETTLE_QUIET / 2
+    assert link.state().time == 0.100
