@@ -323,10 +323,6 @@ class SitlNode:
                 self._send_due(force if last else ())
             self._send_broadcast()
 
-    def _on_world_step(self, info: StepInfo) -> None:
-        self._on_collisions(info)
-        self._run_sends(self._to_step_listeners(info))
-
     def _on_collisions(self, info: StepInfo) -> None:
         for c in info.collisions:
             self.stats.collisions += 1

@@ -163,9 +163,10 @@ class ContactTracker:
 class PerceptionPublisher:
     """Publishes perception and truth for one vehicle, one frame per sensor instant.
 
-    Two ways in: `on_step_info` is the SITL's step listener (the simulation already cast the
-    scan and found the contacts), `on_pose` drives a world of its own around an external
-    vehicle's pose (`--follow`). Both end in `publish`.
+    Two ways in: `frame_of` serves the SITL's step listener (the simulation already cast the
+    scan and found the contacts; `attach_to_node` publishes what it returns), `on_pose`
+    drives a world of its own around an external vehicle's pose (`--follow`). Both end in
+    `publish`.
     """
 
     def __init__(
@@ -220,16 +221,9 @@ class PerceptionPublisher:
         self.frames += 1
         self._last_frame, self._last_put = frame, time.monotonic()
 
-    def on_step_info(self, info: Any, world: World, sensor: RaySensor) -> Frame | None:
-        """SITL step listener (`sitl.simulation.StepInfo`): publish when a scan was taken."""
-        frame = self.frame_of(info, world, sensor)
-        if frame is not None:
-            self.publish(frame)
-        return frame
-
     def frame_of(self, info: Any, world: World, sensor: RaySensor) -> Frame | None:
-        """The frame of a step that took a scan (detections drawn, truth read), unpublished;
-        the contacts of every step are noted."""
+        """The frame of a SITL step (`sitl.simulation.StepInfo`) that took a scan
+        (detections drawn, truth read), unpublished; the contacts of every step are noted."""
         for c in info.collisions:
             self._pending.append(CollisionEvent(c.time, c.kind, c.obstacle, c.position))
         self.contacts.count += len(info.collisions)
