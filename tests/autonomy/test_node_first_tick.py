@@ -94,8 +94,14 @@ def test_a_running_clock_settles_within_a_period() -> None:
 class HeldLink(ScriptedLink):
     """A clock that has stood still for a second already (parameters were read meanwhile)."""
 
+    polls = 0
+
     def telemetry_age(self) -> float | None:
         return 1.0
+
+    def poll(self, timeout: float) -> bool:
+        self.polls += 1
+        return super().poll(timeout)
 
 
 def test_a_clock_the_link_saw_hold_costs_no_wait() -> None:
@@ -103,5 +109,6 @@ def test_a_clock_the_link_saw_hold_costs_no_wait() -> None:
     node = _node(link)
     t0 = time.monotonic()
     node._settle()
+    assert link.polls == 0  # not one wait for telemetry
     assert time.monotonic() - t0 < SETTLE_QUIET / 2
     assert link.state().time == 0.100
