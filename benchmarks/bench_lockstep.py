@@ -257,7 +257,7 @@ def bench_links(scenario_path: Path, repeat: int = 1) -> None:
             )
             gap = np.asarray(timed.tick_gap)
             _, work, transport = _transport(timed.token_sent, timed.tick_ready, trace)
-            rows[connect] = (timed, gap, transport, np.asarray(timed.plan))
+            rows[connect] = (timed, gap, transport)
             speed, load = len(gap) * 0.1 / gap.sum(), os.getloadavg()[0]
             print(f"lockstep flight over {connect}: {result.outcome}, {speed:.1f}x real time, "
                   f"load {load:.1f}")  # fmt: skip
@@ -265,10 +265,10 @@ def bench_links(scenario_path: Path, repeat: int = 1) -> None:
             print(f"  planner (stack.update)        {summary_ms(np.asarray(timed.plan))}")
             print(f"  SITL stepping work, traced    {summary_ms(work)}")
             print(f"  transport per step, traced    {summary_ms(transport)}  (n={len(transport)})")
-        (tm, gm, xm, pm), (tz, gz, xz, pz) = (rows[c] for c in ("mavlink", "zenoh"))
+        (tm, gm, xm), (tz, gz, xz) = (rows[c] for c in ("mavlink", "zenoh"))
         same = tz.digest == tm.digest
         step, ratio = np.median(gz) / np.median(gm), np.median(xz) / np.median(xm)
-        machine = np.median(pz) / np.median(pm)
+        machine = np.median(tz.plan) / np.median(tm.plan)
         ratios.append((step, ratio, ratio / machine))
         print(f"  the same flight over both links: {'yes' if same else 'NO'} ({tm.setpoints} "
               f"setpoints); over Zenoh / over MAVLink in this run: step {step:.2f}, traced "
